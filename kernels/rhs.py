@@ -69,6 +69,7 @@ def fluid_rhs(
     tau: wp.array(dtype=wp.mat22),
     fs: wp.array(dtype=int),
     wall_mirror: wp.array(dtype=wp.mat22),
+    wall_reflect: wp.array(dtype=wp.mat22),
     kin: wp.array2d(dtype=wp.float64),
     stage: int,
     # outputs
@@ -117,12 +118,17 @@ def fluid_rhs(
         rhoj = rho[j]
         pj = p[j]
         fluid = j < nf
-        # velocity of j in continuity / ALE terms: the wall velocity (0 in the tank frame) for dummies
+        # velocity of j in continuity / ALE terms; for dummies the wall velocity (0 in the tank frame) or the image
         uj = wp.vec2(0.0, 0.0)
         dsj = wp.vec2(0.0, 0.0)
         if fluid:
             uj = u[j]
             dsj = ds[j]
+        elif prm.wall_cont != 0:
+            # image velocity: the dummy moves as the mirror of particle i across its wall, as a ghost of i would
+            # (Marrone et al. 2011). u_ji = −2(u_i·n)n, so an approach compresses i at twice the rate of a wall
+            # at rest and a pure slide along the wall gives no compression at all (docs/walls.md)
+            uj = wall_reflect[j - nf] * ui
         # --- continuity and pressure
         c = float(0.0)
         mp = wp.vec2(0.0, 0.0)

@@ -13,8 +13,23 @@ from .sph import SCHEME_LES_SPH, SPHParams
 wp.set_module_options({"enable_backward": False})
 
 
+@wp.func
+def clip_into_walls(prm: SPHParams, xi: wp.vec2, d: wp.vec2, c: float):
+    """Remove the component of δu that points into a wall (x = 0, L; y = 0, D) closer than c."""
+    r = d
+    if xi[0] < c and r[0] < 0.0:
+        r = wp.vec2(0.0, r[1])
+    if prm.L - xi[0] < c and r[0] > 0.0:
+        r = wp.vec2(0.0, r[1])
+    if xi[1] < c and r[1] < 0.0:
+        r = wp.vec2(r[0], 0.0)
+    if prm.D - xi[1] < c and r[1] > 0.0:
+        r = wp.vec2(r[0], 0.0)
+    return r
+
+
 @wp.kernel
-def shifting_velocity(prm: SPHParams, lam: wp.array(dtype=float), normal: wp.array(dtype=wp.vec2),
+def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), lam: wp.array(dtype=float), normal: wp.array(dtype=wp.vec2),
                       fs: wp.array(dtype=int), shift_sum: wp.array(dtype=wp.vec2), uij_max: wp.array(dtype=float),
                       n_neigh: wp.array(dtype=int), du_out: wp.array(dtype=wp.vec2)):
     i = wp.tid()
@@ -28,6 +43,13 @@ def shifting_velocity(prm: SPHParams, lam: wp.array(dtype=float), normal: wp.arr
         elif f != 0:
             n = normal[i]
             d = d - wp.dot(d, n) * n
+        if prm.shift_wall_clip > 0.0:
+            # Shifting must not carry a particle into the dummy layers. At free-surface and vicinity particles the
+            # projection (I − n⊗n) turns δu* along the surface, and where the surface meets a wall (contact lines,
+            # films running up the walls) that tangent points into the wall; in the tension phase the particle
+            # then drifts through the dummies. So the component of δu into any wall closer than the support is
+            # removed (numerics.shifting_wall_clip, default the support 4 Δr; docs/walls.md).
+            d = clip_into_walls(prm, x[i], d, prm.shift_wall_clip)
         mag = wp.length(d)
         cap = 0.5 * uij_max[i]
         if mag > cap:

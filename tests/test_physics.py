@@ -126,9 +126,10 @@ def test_heave_N25_finite_and_jets_hit_the_roof(heave_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="open problem (docs/walls.md): the first roof and bottom impacts push fluid "
-                                       "particles more than Δr/2 into the Adami dummy layers at N = 25")
 def test_heave_N25_keeps_particles_inside(heave_run):
+    """Through the first roof impact and into the bottom impact (0.75 T) no fluid particle gets past the first
+    dummy layer (Δr/2 beyond the wall line). Before the wall clip of the shifting (docs/walls.md) films on the
+    side walls went 0.87 Δr past the wall line at t/T ≈ 0.55; measured now: < 0.41 Δr over 1 T."""
     case, m, st, ser, t_hit, finite = heave_run
     assert ser["pen_max"].max() < 0.5 and _inside(st, m, tol=0.5 * case.dr)
 

@@ -131,11 +131,11 @@ class SolverDeltaLES:
         if s == 0:  # free-surface flags: once per step, frozen for the other stages (spec §2.7 item 6)
             wp.launch(free_surface.detect_free_surface, nf, inputs=[prm, gid, x, self.lam, self.normal, self.fs_raw])
             wp.launch(free_surface.mark_vicinity, nf, inputs=[prm, gid, x, self.fs_raw, self.fs])
-        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, self.lam, self.normal, self.fs, self.shift_sum,
+        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.lam, self.normal, self.fs, self.shift_sum,
                                                            self.uij_max, self.n_neigh, self.ds])
         wp.launch(rhs.fluid_rhs, nf,
                   inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.mass, self.ds, self.grad_rho, self.mu_t,
-                          self.nu_delta, self.tau, self.fs, self.model.wall_mirror, self.kin, s],
+                          self.nu_delta, self.tau, self.fs, self.model.wall_mirror, self.model.wall_reflect, self.kin, s],
                   outputs=[self.kx, self.ku, self.kr, self.sums, self.maxs])
         self.red_sum(self.sums, self.stage_sum, s)
         self.red_max(self.maxs, self.stage_max, s)
