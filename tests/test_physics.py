@@ -51,14 +51,14 @@ def test_hydrostatic_rest(device, case_file):
     H, g, rho0 = case.fluid.fill_height, case.properties.g, case.properties.rho0
     pb = _bottom_pressure(sol, st, m)
     assert abs(pb - rho0 * g * H) < 0.01 * rho0 * g * H
-    # The issue asks max |u| < 0.5 % √(gH). NOT met yet (issue 2 stays open, docs/validation.md): a spurious
-    # current of ≈ 1.3 % √(gH) in the interior and ≈ 3 % at the free-surface/wall corners remains after 0.5 s.
-    # These bounds guard against regressions of what is measured today.
+    # The issue asks max |u| < 0.5 % √(gH). NOT met yet (issue 2 stays open, docs/validation.md): with the
+    # case's shifting wall clip of Δr/2 a spurious current of 0.84 % √(gH) in the interior and 3.0 % at the
+    # free-surface/wall corners remains after 0.5 s. These bounds guard against regressions of today's values.
     f = sol.fields(st)
     speed = np.linalg.norm(f["u"], axis=1)
     print(f"max |u|/sqrt(gH): interior {speed[f['fs'] == 0].max() / np.sqrt(g * H):.4f}, "
           f"all {ser['u_max'].max() / np.sqrt(g * H):.4f}")
-    assert speed[f["fs"] == 0].max() < 0.02 * np.sqrt(g * H)
+    assert speed[f["fs"] == 0].max() < 0.012 * np.sqrt(g * H)
     assert ser["u_max"].max() < 0.035 * np.sqrt(g * H)
     assert _inside(st, m)
     # energy: the tank at rest dissipates less than 1e-4 ΔE over 0.5 s, and the budget closes; ΔE is the

@@ -35,6 +35,8 @@ import uuid
 
 import numpy as np
 
+from warpsph.analysis import _jsonable as _analysis_jsonable
+
 __all__ = [
     "StudyError", "ENGINES", "KINDS", "MANIFEST", "RESULTS_JSON", "RESULTS_MD", "CURVES", "DASK_HINT",
     "validate_request", "plan_study", "run_study", "run_member", "member_file_state", "count_cuda_devices",
@@ -78,23 +80,8 @@ def _now():
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        xf = float(x)
-        return xf if math.isfinite(xf) else None
-    if isinstance(x, bytes):
-        return x.decode("utf-8", "replace")
-    return x
+# one JSON sanitiser for the whole package (NaN/Inf → null, numpy scalars → Python)
+_jsonable = _analysis_jsonable
 
 
 def _atomic_write(path, text):
