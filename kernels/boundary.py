@@ -45,3 +45,31 @@ def dummy_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
     p[w] = pw
     rho[w] = eos_density(pw, prm.rho0, prm.c0)
     u[w] = uw
+
+
+@wp.func
+def wall_contact_acceleration(prm: SPHParams, xi: wp.vec2):
+    """Safety net of the dummy walls: a linear spring a = ω_s² (d_c − d) n_w on a fluid particle closer than
+    d_c = Δr/4 to a wall line (d its distance, n_w the wall normal into the fluid), ω_s = c0 / (2Δr).
+
+    The Adami pressure alone cannot stop a particle that slides into the dummies while its density does not
+    rise (it separates from its fluid neighbours as it enters the wall; docs/walls.md). At rest the particles
+    sit at Δr/2 from the walls, outside the spring's reach, so it changes nothing there; a particle arriving at
+    5 m/s is stopped within (5 m/s)/ω_s = Δr/4, i.e. before the wall line. ω_s Δt_c = 1.5 with (38), inside the
+    RK4 stability limit 2.8. The force is a wall force: its power is part of P_B and it enters F_y^wall."""
+    a = wp.vec2(0.0, 0.0)
+    dc = 0.25 * prm.dr
+    w2 = prm.c0 * prm.c0 / (4.0 * prm.dr * prm.dr)
+    d = xi[0]
+    if d < dc:
+        a = a + wp.vec2(w2 * (dc - d), 0.0)
+    d = prm.L - xi[0]
+    if d < dc:
+        a = a - wp.vec2(w2 * (dc - d), 0.0)
+    d = xi[1]
+    if d < dc:
+        a = a + wp.vec2(0.0, w2 * (dc - d))
+    d = prm.D - xi[1]
+    if d < dc:
+        a = a - wp.vec2(0.0, w2 * (dc - d))
+    return a

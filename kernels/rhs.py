@@ -11,6 +11,7 @@ import warp as wp
 from .continuity import continuity_monaghan, continuity_shift, continuity_velocity, density_diffusion
 from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan, sps_stress, viscous_delta,
                        viscous_lo_shao)
+from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
 from .sph import SCHEME_LES_SPH, SPHParams, harmonic_mean, wendland_grad
 
@@ -69,7 +70,6 @@ def fluid_rhs(
     tau: wp.array(dtype=wp.mat22),
     fs: wp.array(dtype=int),
     wall_mirror: wp.array(dtype=wp.mat22),
-    wall_reflect: wp.array(dtype=wp.mat22),
     kin: wp.array2d(dtype=wp.float64),
     stage: int,
     # outputs
@@ -118,17 +118,12 @@ def fluid_rhs(
         rhoj = rho[j]
         pj = p[j]
         fluid = j < nf
-        # velocity of j in continuity / ALE terms; for dummies the wall velocity (0 in the tank frame) or the image
+        # velocity of j in continuity / ALE terms: the wall velocity (0 in the tank frame) for dummies
         uj = wp.vec2(0.0, 0.0)
         dsj = wp.vec2(0.0, 0.0)
         if fluid:
             uj = u[j]
             dsj = ds[j]
-        elif prm.wall_cont != 0:
-            # image velocity: the dummy moves as the mirror of particle i across its wall, as a ghost of i would
-            # (Marrone et al. 2011). u_ji = −2(u_i·n)n, so an approach compresses i at twice the rate of a wall
-            # at rest and a pure slide along the wall gives no compression at all (docs/walls.md)
-            uj = wall_reflect[j - nf] * ui
         # --- continuity and pressure
         c = float(0.0)
         mp = wp.vec2(0.0, 0.0)
@@ -184,6 +179,8 @@ def fluid_rhs(
         if not fluid:
             fv_b += fl + ft
 
+    if prm.wall_contact != 0:
+        mp_b += rhoi * wall_contact_acceleration(prm, xi)  # a wall force: counted in P_B and F_y^wall
     g_eff = stage_g_eff(prm.g, kin, stage)
     force = mp_f + mp_b + mds + flam + fturb
     acc = force / rhoi + g_eff

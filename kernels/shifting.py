@@ -43,12 +43,13 @@ def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), lam: wp.array(
         elif f != 0:
             n = normal[i]
             d = d - wp.dot(d, n) * n
-        if prm.shift_wall_clip > 0.0:
-            # Shifting must not carry a particle into the dummy layers. At free-surface and vicinity particles the
-            # projection (I − n⊗n) turns δu* along the surface, and where the surface meets a wall (contact lines,
-            # films running up the walls) that tangent points into the wall; in the tension phase the particle
-            # then drifts through the dummies. So the component of δu into any wall closer than the support is
-            # removed (numerics.shifting_wall_clip, default the support 4 Δr; docs/walls.md).
+        if prm.shift_wall_clip > 0.0 and f != 0:
+            # Shifting must not carry a free-surface or vicinity particle into the dummy layers: the projection
+            # (I − n⊗n) turns δu* along the surface, and where the surface meets a wall (contact lines, films
+            # running up the walls) that tangent points into the wall; in the tension phase the particle then
+            # drifts through the dummies. So for these particles the component of δu into any wall closer than
+            # numerics.shifting_wall_clip is removed. Interior particles keep the full δu: clipping them too
+            # opens voids along the bottom under tension (numerical cavitation, docs/walls.md).
             d = clip_into_walls(prm, x[i], d, prm.shift_wall_clip)
         mag = wp.length(d)
         cap = 0.5 * uij_max[i]

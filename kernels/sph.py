@@ -38,8 +38,8 @@ class SPHParams:
     ale_terms: int  # 1: ALE shifting terms C^δu, M^δu of (33); 0: omitted (diagnostic)
     ale_free_surface: int  # 0: no ALE terms for free-surface / vicinity particles (diagnostic)
     ale_sun: int  # 1: add −ρ_i u_i Σ δu_ji·∇W V_j (Sun et al. 2019), spec §2.6
-    wall_cont: int  # velocity of a dummy in continuity: 1 the mirror image R_w u_i of the fluid particle, 0 the wall's (Adami)
-    shift_wall_clip: float  # no shifting component into a wall closer than this (absolute; 0: off)
+    shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)
+    wall_contact: int  # 1: the contact spring of boundary.wall_contact_acceleration acts within Δr/4 of a wall
     wall_tension: int  # 1: fluid–dummy pressure pairs may attract (p_i + p_w < 0); 0: clamped at 0
     scheme: int  # SCHEME_DELTA_LES or SCHEME_LES_SPH
     lambda_fs: float  # λ ≤ this: free surface (Marrone 2010)

@@ -369,7 +369,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "shifting_n": _Key(_Num(integer=True, ge=1), 4),
         "ale_sun2019_term": _Key(_Bool(), True),
         "wall_tension": _Key(_Bool(), True),
-        "wall_continuity": _Key(_Enum("mirror", "wall"), "wall"),  # docs/walls.md
+        "wall_contact": _Key(_Bool(), True),  # docs/walls.md
         "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
         "ale_terms": _Key(_Bool(), False),  # deviation from (33), evidence in docs/walls.md
         "ale_free_surface": _Key(_Bool(), True),
@@ -494,7 +494,7 @@ class Numerics:
     shifting_n: int
     ale_sun2019_term: bool
     wall_tension: bool
-    wall_continuity: str
+    wall_contact: bool
     shifting_wall_clip: float
     ale_terms: bool
     ale_free_surface: bool

@@ -42,7 +42,6 @@ class Model:
     mass: wp.array  # (n_total,) fluid masses; dummies: ρ0 V_w (unused by the scheme)
     vol_wall: np.ndarray  # (n_boundary,) fixed dummy volumes
     wall_mirror: wp.array  # (n_boundary,) mat22: velocity map of dummies seen by ∇u
-    wall_reflect: wp.array  # (n_boundary,) mat22: reflection across the dummy's wall (continuity image velocity)
     probes: wp.array  # (n_probe,) vec2
     total_mass: float
     a0: float  # tank acceleration at t = 0
@@ -143,12 +142,6 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         mir[kinds == 0] = np.diag([-1.0, 1.0])
         mir[kinds == 1] = np.diag([1.0, -1.0])
         mir[kinds == 2] = -np.eye(2)
-    # the reflection across the wall (normal component reversed; corners: both), whatever the slip condition:
-    # continuity sees each dummy moving as the mirror image of the fluid particle (docs/walls.md)
-    refl = np.zeros((nb, 2, 2), np.float32)
-    refl[kinds == 0] = np.diag([-1.0, 1.0])
-    refl[kinds == 1] = np.diag([1.0, -1.0])
-    refl[kinds == 2] = -np.eye(2)
     h = 2.0 * dy
     prm = SPHParams()
     prm.n_fluid = nf
@@ -174,8 +167,8 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.ale_terms = int(bool(num.ale_terms))
     prm.ale_free_surface = int(bool(num.ale_free_surface))
     prm.wall_tension = int(bool(num.wall_tension))
+    prm.wall_contact = int(bool(num.wall_contact))
     prm.shift_wall_clip = float(num.shifting_wall_clip) * dy
-    prm.wall_cont = int(num.wall_continuity == "mirror")
     prm.scheme = int(SCHEME_LES_SPH) if num.scheme == "les-sph" else int(SCHEME_DELTA_LES)
     prm.lambda_fs = num.fs_lambda_fs
     prm.lambda_int = num.fs_lambda_interior
@@ -224,7 +217,6 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         motion=mp, x0=np.concatenate([fluid, walls]), rho_init=rho_init,
         mass=wp.array(mass.astype(np.float32), dtype=float, device=device), vol_wall=vol_wall,
         wall_mirror=wp.array(mir, dtype=wp.mat22, device=device),
-        wall_reflect=wp.array(refl, dtype=wp.mat22, device=device),
         probes=wp.array(np.asarray(probes, np.float32), dtype=wp.vec2, device=device),
         total_mass=float(mass_f.sum()), a0=a0,
     )
