@@ -6,8 +6,8 @@ the host synchronises only at its polling cadence.
 """
 import warp as wp
 
-from .rhs import (MAX_ACC, MAX_NUD, MAX_NUEFF, N_MAX, N_SUM, SUM_FDYN, SUM_MASS, SUM_MV, SUM_PB, SUM_PD, SUM_PS,
-                  SUM_PV, SUM_PVT, SUM_RFF, SUM_COLUMNS, MAX_COLUMNS)
+from .rhs import (MAX_ACC, MAX_NUD, MAX_NUEFF, N_MAX, N_SUM, SUM_FDYN, SUM_MASS, SUM_MV, SUM_PB, SUM_PCT, SUM_PD,
+                  SUM_PS, SUM_PV, SUM_PVT, SUM_RFF, SUM_COLUMNS, MAX_COLUMNS)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -28,7 +28,8 @@ W_NF = wp.constant(5)
 W_EXT = wp.constant(6)
 W_EXTD = wp.constant(7)
 W_RFF = wp.constant(8)
-WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF"]
+W_CT = wp.constant(9)  # part of W_B: the wall contact spring (kernels/boundary.py)
+WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF", "W_contact"]
 N_WORK = len(WORK_COLUMNS)
 
 # One row of the series ring buffer (recorded at the first stage of a step: the state at t_n)
@@ -148,6 +149,8 @@ def stage_powers(sums: wp.array2d(dtype=wp.float64), kin: wp.array2d(dtype=wp.fl
         return v * (sums[s, SUM_FDYN] + sums[s, SUM_MASS] * (g + a))  # P_ext = v_tank F_y
     if col == W_EXTD:
         return v * sums[s, SUM_FDYN]  # P_ext^dyn = v_tank M dv̂_G/dt   (26)
+    if col == W_CT:
+        return sums[s, SUM_PCT]
     return sums[s, SUM_RFF]
 
 

@@ -35,8 +35,9 @@ SUM_FWALL = wp.constant(13)  # V (M^{p,B} + F^{v,B})_y        wall-pressure forc
 SUM_EKI = wp.constant(14)  # ½ m |û + v_tank ĵ|²            inertial-frame kinetic energy, direct
 SUM_EPI = wp.constant(15)  # m g (ŷ + y_tank)               inertial-frame potential energy, direct
 SUM_MASS = wp.constant(16)  # m
+SUM_PCT = wp.constant(17)  # V û·ρ a_contact                 the contact spring's part of P_B
 SUM_COLUMNS = ["E_K", "E_P", "E_C", "Mv", "Mu", "P_V", "P_Vturb", "P_delta", "P_shift", "P_B", "R_FF",
-               "R_FF_abs", "F_dyn", "F_y_wall", "E_K_inertial", "E_P_inertial", "mass"]
+               "R_FF_abs", "F_dyn", "F_y_wall", "E_K_inertial", "E_P_inertial", "mass", "P_contact"]
 N_SUM = len(SUM_COLUMNS)
 
 MAX_ACC = wp.constant(0)  # |dû/dt|                         Δt_a
@@ -179,8 +180,10 @@ def fluid_rhs(
         if not fluid:
             fv_b += fl + ft
 
+    a_ct = wp.vec2(0.0, 0.0)
     if prm.wall_contact != 0:
-        mp_b += rhoi * wall_contact_acceleration(prm, xi)  # a wall force: counted in P_B and F_y^wall
+        a_ct = wall_contact_acceleration(prm, xi)
+        mp_b += rhoi * a_ct  # a wall force: counted in P_B and F_y^wall, and reported alone as P_contact
     g_eff = stage_g_eff(prm.g, kin, stage)
     force = mp_f + mp_b + mds + flam + fturb
     acc = force / rhoi + g_eff
@@ -221,6 +224,7 @@ def fluid_rhs(
     sums[i, SUM_EKI] = half * m * (ux * ux + vyi * vyi)
     sums[i, SUM_EPI] = m * g * (wp.float64(xi[1]) + yt)
     sums[i, SUM_MASS] = m
+    sums[i, SUM_PCT] = m * (ux * wp.float64(a_ct[0]) + uy * wp.float64(a_ct[1]))
 
     maxs[i, MAX_ACC] = wp.float64(wp.length(acc))
     maxs[i, MAX_NUEFF] = wp.float64((prm.mu + mti) / rhoi)

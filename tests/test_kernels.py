@@ -5,7 +5,9 @@ import math
 import numpy as np
 import warp as wp
 
+from warpsph.kernels.boundary import wall_contact_acceleration
 from warpsph.kernels.neighbors import count_neighbors, positions_to_points
+from warpsph.kernels.shifting import clip_into_walls
 from warpsph.kernels.sph import SPHParams, wendland_grad, wendland_w
 from warpsph.model import build_model
 from warpsph.solver import SolverDeltaLES
@@ -138,3 +140,48 @@ def test_free_surface_flags_at_rest(device, heave_case):
     vfs = ~top & (y > case.fluid.fill_height - 4 * dy)
     assert np.all(f["fs"][vfs] == 2)
     assert np.all(f["fs"][y < case.fluid.fill_height - 4 * dy] == 0)
+
+
+@wp.kernel
+def _contact(prm: SPHParams, x: wp.array(dtype=wp.vec2), a: wp.array(dtype=wp.vec2)):
+    i = wp.tid()
+    a[i] = wall_contact_acceleration(prm, x[i])
+
+
+@wp.kernel
+def _clip(prm: SPHParams, x: wp.array(dtype=wp.vec2), d: wp.array(dtype=wp.vec2), c: float,
+          out: wp.array(dtype=wp.vec2)):
+    i = wp.tid()
+    out[i] = clip_into_walls(prm, x[i], d[i], c)
+
+
+def test_wall_contact_spring_and_shifting_clip(device, heave_case):
+    """The wall safety net (docs/walls.md): the contact spring a = ω_s²(Δr/4 − d) n_w, ω_s = c0/(2Δr), acts
+    only within Δr/4 of a wall line (so not at the lattice distance Δr/2 of a tank at rest), pushes into the
+    fluid and adds up in a corner; the shifting clip removes only the wall-inward component near a wall."""
+    m = build_model(heave_case(**{"numerics.N": 15}), device)
+    prm = m.params
+    dr, L, D, c0 = prm.dr, prm.L, prm.D, prm.c0
+    w2 = c0 * c0 / (4.0 * dr * dr)
+    pts = np.array([[0.5 * L, 0.5 * dr],  # bottom layer at rest: no force
+                    [0.1 * dr, 0.5 * D],  # left wall, 0.15 Δr inside the spring
+                    [L - 0.05 * dr, 0.5 * D],  # right wall
+                    [0.5 * L, D + 0.1 * dr],  # past the roof line: d < 0
+                    [0.2 * dr, 0.1 * dr]], np.float32)  # bottom-left corner: both walls
+    x = wp.array(pts, dtype=wp.vec2, device=device)
+    a = wp.zeros(len(pts), dtype=wp.vec2, device=device)
+    wp.launch(_contact, len(pts), inputs=[prm, x, a], device=device)
+    a = a.numpy()
+    dc = 0.25 * dr
+    expect = np.array([[0.0, 0.0], [w2 * (dc - pts[1, 0]), 0.0], [-w2 * (dc - (L - pts[2, 0])), 0.0],
+                       [0.0, -w2 * (dc - (D - pts[3, 1]))], [w2 * (dc - pts[4, 0]), w2 * (dc - pts[4, 1])]])
+    np.testing.assert_allclose(a, expect, rtol=2e-4, atol=1e-3)
+    # shifting clip: within c of the left wall a velocity (−1, 1) loses its x part, (+1, 1) keeps it; far from
+    # every wall nothing changes; near the bottom-left corner (−1, −1) loses both parts
+    c = 4.0 * dr
+    xs = np.array([[2 * dr, 0.5 * D], [2 * dr, 0.5 * D], [0.5 * L, 0.5 * D], [dr, dr]], np.float32)
+    ds = np.array([[-1.0, 1.0], [1.0, 1.0], [-1.0, -1.0], [-1.0, -1.0]], np.float32)
+    out = wp.zeros(len(xs), dtype=wp.vec2, device=device)
+    wp.launch(_clip, len(xs), inputs=[prm, wp.array(xs, dtype=wp.vec2, device=device),
+                                      wp.array(ds, dtype=wp.vec2, device=device), c, out], device=device)
+    np.testing.assert_array_equal(out.numpy(), [[0.0, 1.0], [1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])

@@ -52,7 +52,7 @@ def test_hydrostatic_rest(device, case_file):
     pb = _bottom_pressure(sol, st, m)
     assert abs(pb - rho0 * g * H) < 0.01 * rho0 * g * H
     # The issue asks max |u| < 0.5 % √(gH). NOT met yet (issue 2 stays open, docs/validation.md): with the
-    # case's shifting wall clip of Δr/2 a spurious current of 0.84 % √(gH) in the interior and 3.0 % at the
+    # case's shifting wall clip of Δr/2 a spurious current of 0.82 % √(gH) in the interior and 3.0 % (series max) at the
     # free-surface/wall corners remains after 0.5 s. These bounds guard against regressions of today's values.
     f = sol.fields(st)
     speed = np.linalg.norm(f["u"], axis=1)

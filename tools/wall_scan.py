@@ -48,7 +48,7 @@ def main(argv):
             break
     d = derive_series(sol.read_series(), case.properties.g)
     i = np.minimum(np.searchsorted(d["t"], np.arange(1, 11) * 0.1 * T), len(d["t"]) - 1)
-    for name in ("E_diss", "E_Vturb", "E_delta", "E_shift", "E_B"):
+    for name in ("E_diss", "E_Vturb", "E_delta", "E_shift", "E_B", "E_contact"):
         print(name + "/dE at 0.1..1 T", np.round(d[name][i] / case.dE, 3))
     print("max |eps|/dE", np.abs(d["eps"]).max() / case.dE, "dt bound counts c/v/a/delta", st.bound_counts.numpy()[:4])
 

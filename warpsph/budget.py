@@ -29,13 +29,15 @@ SERIES_META = {
     "E_N": ("J/m", "∫P_N dt = E_delta + E_shift + E_B, numerical part"),
     "E_delta": ("J/m", "∫P_δ dt, density diffusion"),
     "E_shift": ("J/m", "∫P(δu) dt, particle shifting (continuity, momentum, position)"),
-    "E_B": ("J/m", "∫P_B dt, pressure work at the dummy walls (discrete residual)"),
+    "E_B": ("J/m", "∫P_B dt, pressure work at the dummy walls (discrete residual), E_contact included"),
+    "E_contact": ("J/m", "∫P_contact dt, the part of E_B done by the wall contact spring"),
     "eps": ("J/m", "closure residual [Ê_M+E_C](t)−[Ê_M+E_C](0)−Σ W_X(t)"),
     "P_V": ("W/m", "laminar viscous power (40)"),
     "P_Vturb": ("W/m", "turbulent viscous power (40)"),
     "P_delta": ("W/m", "density-diffusion power Σ m p/ρ² D"),
     "P_shift": ("W/m", "shifting power P(δu)"),
-    "P_B": ("W/m", "dummy-wall pressure power"),
+    "P_B": ("W/m", "dummy-wall pressure power (P_contact included)"),
+    "P_contact": ("W/m", "power of the wall contact spring (part of P_B)"),
     "P_NF": ("W/m", "non-inertial power −M a_tank v̂_G (31)"),
     "P_ext": ("W/m", "external power v_tank F_y"),
     "P_diss": ("W/m", "P_V+P_Vturb+P_N"),
@@ -70,7 +72,7 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
                                                      "E_K", "E_P", "E_C", "R_FF", "R_FF_abs", "F_y_wall",
                                                      "u_max", "p_max", "p_probe", "a_max", "muT_mu_max",
                                                      "nu_delta_max", "pen_max", "P_V", "P_Vturb", "P_delta", "P_shift",
-                                                     "P_B")}
+                                                     "P_B", "P_contact")}
     M = r["mass"]
     out["p_min"] = -r["neg_p_max"]
     out["E_V"] = r["W_V"]
@@ -78,6 +80,7 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
     out["E_delta"] = r["W_delta"]
     out["E_shift"] = r["W_shift"]
     out["E_B"] = r["W_B"]
+    out["E_contact"] = r["W_contact"]
     out["E_N"] = r["W_delta"] + r["W_shift"] + r["W_B"]
     out["E_diss"] = out["E_V"] + out["E_Vturb"] + out["E_N"]
     EM_hat = r["E_K"] + r["E_P"]
