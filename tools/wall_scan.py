@@ -23,7 +23,7 @@ from warpsph.state import State  # noqa: E402
 
 def main(argv):
     N = int(argv[0])
-    ov = {"numerics.N": N, "run.periods": 1.0}
+    ov = {"numerics.N": N, "run.periods": float(os.environ.get("PERIODS", "1.0"))}
     for a in argv[1:]:
         k, v = a.split("=", 1)
         ov[k] = eval(v)  # noqa: S307 - a developer's diagnostic
