@@ -47,6 +47,56 @@ def dummy_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
     u[w] = uw
 
 
+@wp.kernel
+def ghost_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2),
+                      rho: wp.array(dtype=float), p: wp.array(dtype=float), vol: wp.array(dtype=float),
+                      image: wp.array(dtype=wp.vec2), kin: wp.array2d(dtype=wp.float64), stage: int):
+    """Fixed ghost particles of Marrone et al. (2011), spec §3.2: the same dummy lattice, but p and u come from a
+    first-order MLS interpolation at the ghost's mirror node r_I inside the fluid (corner ghosts: the point
+    mirror), p_k = p_I + ρ_I g_eff·(r_k − r_I), ρ_k from the EOS, ũ_k = u_I (the equations then mirror it as for
+    the dummies). Falls back to the Shepard mean where the MLS matrix is ill-conditioned (near the free surface)."""
+    k = wp.tid()
+    w = prm.n_fluid + k
+    xI = image[k]
+    g_eff = stage_g_eff(prm.g, kin, stage)
+    A = wp.mat33(0.0)
+    fp = wp.vec3(0.0, 0.0, 0.0)  # Σ V W q p
+    fux = wp.vec3(0.0, 0.0, 0.0)
+    fuy = wp.vec3(0.0, 0.0, 0.0)
+    s = float(0.0)
+    sp = float(0.0)
+    su = wp.vec2(0.0, 0.0)
+    for j in wp.hash_grid_query(grid, wp.vec3(xI[0], xI[1], 0.0), prm.support):
+        if j < prm.n_fluid:
+            d = x[j] - xI
+            r = wp.length(d)
+            if r < prm.support:
+                wv = wendland_w(r, prm.h, prm.alpha) * vol[j]
+                q = wp.vec3(1.0, d[0] / prm.h, d[1] / prm.h)
+                A += wv * wp.outer(q, q)
+                fp += (wv * p[j]) * q
+                fux += (wv * u[j][0]) * q
+                fuy += (wv * u[j][1]) * q
+                s += wv
+                sp += wv * p[j]
+                su += wv * u[j]
+    pI = float(0.0)
+    uI = wp.vec2(0.0, 0.0)
+    if s > 0.0:
+        pI = sp / s
+        uI = su / s
+        det = wp.determinant(A)
+        if s > 0.5 and det > 1.0e-3 * s * s * s:
+            beta = wp.inverse(A) * wp.vec3(1.0, 0.0, 0.0)  # A symmetric: β = A⁻¹e₁, f_I = β·Σ V W q f
+            pI = wp.dot(beta, fp)
+            uI = wp.vec2(wp.dot(beta, fux), wp.dot(beta, fuy))
+    rhoI = eos_density(pI, prm.rho0, prm.c0)
+    pw = pI + rhoI * wp.dot(g_eff, x[w] - xI)
+    p[w] = pw
+    rho[w] = eos_density(pw, prm.rho0, prm.c0)
+    u[w] = uI
+
+
 @wp.func
 def wall_contact_acceleration(prm: SPHParams, xi: wp.vec2):
     """Safety net of the dummy walls: a linear spring a = ω_s² (d_c − d) n_w on a fluid particle closer than

@@ -3,6 +3,7 @@ pairwise momentum conservation of the pressure and viscous forces, free-surface 
 import math
 
 import numpy as np
+import pytest
 import warp as wp
 
 from warpsph.kernels.boundary import wall_contact_acceleration
@@ -185,3 +186,29 @@ def test_wall_contact_spring_and_shifting_clip(device, heave_case):
     wp.launch(_clip, len(xs), inputs=[prm, wp.array(xs, dtype=wp.vec2, device=device),
                                       wp.array(ds, dtype=wp.vec2, device=device), c, out], device=device)
     np.testing.assert_array_equal(out.numpy(), [[0.0, 1.0], [1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
+
+
+@pytest.mark.parametrize("wall_model", ["adami", "ghost"])
+def test_wall_pressure_extends_hydrostatics(device, case_file, wall_model):
+    """Adami dummies (extrapolation from a Shepard mean) and Marrone ghosts (first-order MLS at the mirror node,
+    spec §3.2) must both continue a hydrostatic field exactly: below the bottom, away from the side walls,
+    p_w = ρ0 g (H − y_w) to 2e-4 ρ0 g H (the ghost formula uses ρ_I = ρ0 + p_I/c0² instead of ρ0)."""
+    from warpsph.config import load_case
+
+    case = load_case(case_file("hydrostatic_tank"), overrides={"numerics.N": 15, "numerics.wall_model": wall_model,
+                                                                "run.t_end": 0.01})
+    m = build_model(case, device)
+    st = State(m)
+    sol = SolverDeltaLES(m)
+    sol.evaluate(st)
+    xw = sol.xs.numpy()[m.n_fluid:]
+    pw = sol.p.numpy()[m.n_fluid:]
+    dr, L, H = case.dr, case.tank.L, case.fluid.fill_height
+    rho0, g = case.properties.rho0, case.properties.g
+    # the deepest Adami layer (3.5 Δr below the wall) has no fluid within its support and stays at p = 0; a
+    # ghost's mirror node lies inside the fluid at every depth, so all four ghost layers are active
+    deepest = -3.0 * dr if wall_model == "adami" else -4.0 * dr
+    sel = (xw[:, 1] < 0.0) & (xw[:, 1] > deepest) & (xw[:, 0] > 5 * dr) & (xw[:, 0] < L - 5 * dr)
+    assert sel.sum() >= (3 if wall_model == "adami" else 4) * 40  # layers under the 50 columns, 5 off each end
+    exact = rho0 * g * (H - xw[sel, 1])
+    assert np.abs(pw[sel] - exact).max() < 2e-4 * rho0 * g * H

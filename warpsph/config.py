@@ -370,6 +370,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "ale_sun2019_term": _Key(_Bool(), True),
         "wall_tension": _Key(_Bool(), True),
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
+        "wall_model": _Key(_Enum("adami", "ghost"), "adami"),  # docs/walls.md
         "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
         "ale_terms": _Key(_Bool(), False),  # deviation from (33), evidence in docs/walls.md
         "ale_free_surface": _Key(_Bool(), True),
@@ -495,6 +496,7 @@ class Numerics:
     ale_sun2019_term: bool
     wall_tension: bool
     wall_contact: bool
+    wall_model: str
     shifting_wall_clip: float
     ale_terms: bool
     ale_free_surface: bool

@@ -42,6 +42,7 @@ class Model:
     mass: wp.array  # (n_total,) fluid masses; dummies: ρ0 V_w (unused by the scheme)
     vol_wall: np.ndarray  # (n_boundary,) fixed dummy volumes
     wall_mirror: wp.array  # (n_boundary,) mat22: velocity map of dummies seen by ∇u
+    wall_image: wp.array  # (n_boundary,) vec2: mirror node of each ghost inside the tank (wall_model = "ghost")
     probes: wp.array  # (n_probe,) vec2
     total_mass: float
     a0: float  # tank acceleration at t = 0
@@ -142,6 +143,11 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         mir[kinds == 0] = np.diag([-1.0, 1.0])
         mir[kinds == 1] = np.diag([1.0, -1.0])
         mir[kinds == 2] = -np.eye(2)
+    # mirror nodes of the ghosts (wall_model = "ghost", spec §3.2): reflect across the wall, corners through the corner
+    L_, D_ = case.tank.L, case.tank.D
+    img = walls.astype(np.float64).copy()
+    img[:, 0] = np.where(walls[:, 0] < 0.0, -walls[:, 0], np.where(walls[:, 0] > L_, 2.0 * L_ - walls[:, 0], walls[:, 0]))
+    img[:, 1] = np.where(walls[:, 1] < 0.0, -walls[:, 1], np.where(walls[:, 1] > D_, 2.0 * D_ - walls[:, 1], walls[:, 1]))
     h = 2.0 * dy
     prm = SPHParams()
     prm.n_fluid = nf
@@ -217,6 +223,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         motion=mp, x0=np.concatenate([fluid, walls]), rho_init=rho_init,
         mass=wp.array(mass.astype(np.float32), dtype=float, device=device), vol_wall=vol_wall,
         wall_mirror=wp.array(mir, dtype=wp.mat22, device=device),
+        wall_image=wp.array(img.astype(np.float32), dtype=wp.vec2, device=device),
         probes=wp.array(np.asarray(probes, np.float32), dtype=wp.vec2, device=device),
         total_mass=float(mass_f.sum()), a0=a0,
     )

@@ -123,7 +123,11 @@ class SolverDeltaLES:
         self.grid.build(self.points, prm.support)
         gid = self.grid.id
         wp.launch(sph.eos_update, nf, inputs=[prm, rho, self.model.mass, self.p, self.vol])
-        wp.launch(boundary.dummy_wall_update, nb, inputs=[prm, gid, x, u, rho, self.p, self.kin, s])
+        if self.model.case.numerics.wall_model == "ghost":
+            wp.launch(boundary.ghost_wall_update, nb,
+                      inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.wall_image, self.kin, s])
+        else:
+            wp.launch(boundary.dummy_wall_update, nb, inputs=[prm, gid, x, u, rho, self.p, self.kin, s])
         wp.launch(gradients.renormalised_gradients, nf,
                   inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror],
                   outputs=[self.lam, self.normal, self.grad_rho, self.grad_u, self.mu_t, self.nu_delta, self.tau,
