@@ -13,7 +13,7 @@ from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan
                        viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
-from .sph import SCHEME_LES_SPH, SPHParams, harmonic_mean, wendland_grad
+from .sph import ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wendland_grad
 
 wp.set_module_options({"enable_backward": False})
 
@@ -69,6 +69,7 @@ def fluid_rhs(
     mu_t: wp.array(dtype=float),
     nu_delta: wp.array(dtype=float),
     tau: wp.array(dtype=wp.mat22),
+    grad_u: wp.array(dtype=wp.mat22),
     fs: wp.array(dtype=int),
     wall_mirror: wp.array(dtype=wp.mat22),
     kin: wp.array2d(dtype=wp.float64),
@@ -93,7 +94,7 @@ def fluid_rhs(
     ndi = nu_delta[i]
     taui = tau[i]
     nu = prm.mu / prm.rho0
-    ale_on = prm.ale_terms != 0 and (prm.ale_free_surface != 0 or fs[i] == 0)
+    ale_on = prm.ale_terms == ALE_PAIR and (prm.ale_free_surface != 0 or fs[i] == 0)
 
     cu_f = float(0.0)
     cu_b = float(0.0)
@@ -180,6 +181,13 @@ def fluid_rhs(
         if not fluid:
             fv_b += fl + ft
 
+    if prm.ale_terms == ALE_GRADIENT:
+        # the ALE terms of (33) in their continuum value: −ρ div δu + div(ρδu) = δu·∇ρ for continuity and
+        # div(ρu⊗δu) − ρu div δu = ρ(δu·∇)u + u(δu·∇ρ) for momentum, with the renormalised ⟨∇ρ⟩^L and ∇u of
+        # pass 1. Unlike the pair sums they carry no spurious source where the support is truncated
+        # (free surface, thin jets), which is what made P(δu) positive there (docs/walls.md)
+        cds += wp.dot(dsi, gri)
+        mds += rhoi * (grad_u[i] * dsi) + wp.dot(dsi, gri) * ui
     a_ct = wp.vec2(0.0, 0.0)
     if prm.wall_contact != 0:
         a_ct = wall_contact_acceleration(prm, xi)

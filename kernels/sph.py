@@ -10,6 +10,10 @@ wp.set_module_options({"enable_backward": False})
 # Scheme codes (static choices live in the params struct, so one kernel serves both schemes)
 SCHEME_DELTA_LES = wp.constant(0)
 SCHEME_LES_SPH = wp.constant(1)
+# How the ALE shifting terms of (33) are evaluated (numerics.ale_terms)
+ALE_NONE = wp.constant(0)
+ALE_PAIR = wp.constant(1)  # the pair sums as printed in (33)
+ALE_GRADIENT = wp.constant(2)  # their continuum value δu·∇ρ, ρ(δu·∇)u + u(δu·∇ρ) from the renormalised gradients
 
 
 @wp.struct
@@ -35,7 +39,7 @@ class SPHParams:
     shift_R: float
     shift_n: float
     shifting: int  # 1: particle shifting on
-    ale_terms: int  # 1: ALE shifting terms C^δu, M^δu of (33); 0: omitted (diagnostic)
+    ale_terms: int  # ALE_NONE, ALE_PAIR or ALE_GRADIENT: the shifting terms C^δu, M^δu of (33)
     ale_free_surface: int  # 0: no ALE terms for free-surface / vicinity particles (diagnostic)
     ale_sun: int  # 1: add −ρ_i u_i Σ δu_ji·∇W V_j (Sun et al. 2019), spec §2.6
     shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)

@@ -1,6 +1,7 @@
 """Solver-level properties: a captured (graph) step equals the eager step bit for bit; the les-sph comparison
 scheme closes the same energy budget; tabulated motion reproduces the harmonic law it samples."""
 import numpy as np
+import pytest
 import warp as wp
 
 from warpsph.budget import derive_series
@@ -41,6 +42,33 @@ def test_les_sph_budget_closes(heave_case):
     assert np.all(np.abs(ser["R_FF"]) <= 1e-5 * ser["R_FF_abs"] + 1e-12)
     assert np.all(ser["E_delta"] == 0) and np.all(ser["E_shift"] == 0)  # no δ-term, no shifting
     assert np.all(ser["P_Vturb"] <= 1e-12)
+
+
+def _ale_run(heave_case, mode):
+    case = heave_case(**{"numerics.N": 16, "run.periods": 0.62, "numerics.ale_terms": mode})
+    m = build_model(case, "cpu")
+    st = State(m)
+    sol = SolverDeltaLES(m, ring_capacity=200000, t_end=case.run_end_time)
+    while float(st.t.numpy()[0]) < case.run_end_time * (1 - 1e-12):
+        for _ in range(50):
+            sol.step(st)
+    sol.evaluate(st)
+    return case, derive_series(sol.read_series(), case.properties.g)
+
+
+@pytest.mark.slow
+def test_gradient_ale_terms_remove_most_of_the_pair_form_injection(heave_case):
+    """ALE terms of (33) through the first roof impact at N = 16 (0.62 T), docs/walls.md. Measured 2026-12-12:
+    E_shift = +0.060 ΔE with the printed pair sums, +0.011 ΔE in gradient form, +0.0014 ΔE without ALE terms.
+    Checked: the gradient form closes the budget (ε < 1e-4 ΔE), injects at most a third of the pair form and
+    under 0.02 ΔE, and keeps every particle inside the wall lines."""
+    case, grad = _ale_run(heave_case, "gradient")
+    _, pair = _ale_run(heave_case, "pair")
+    assert grad["E_diss"][-1] < -0.05 * case.dE  # the impact happened and dissipated
+    assert np.abs(grad["eps"]).max() < 1e-4 * case.dE
+    assert grad["E_shift"].max() < 0.02 * case.dE
+    assert grad["E_shift"].max() < pair["E_shift"].max() / 3.0
+    assert grad["pen_max"].max() < 0.0
 
 
 def test_table_motion_matches_harmonic(heave_case, tmp_path):

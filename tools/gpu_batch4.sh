@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Ran at commit d443af7 (H100, 2026-12-12); numerics.wall_continuity was removed afterwards (docs/walls.md).
+# Ran at commit d443af7 (H100, 2026-12-12); numerics.wall_continuity was removed afterwards and
+# numerics.ale_terms=true is now numerics.ale_terms="pair" (docs/walls.md). Kept as the record of that run.
 # Fourth GPU batch (docs/walls.md): wall variants at N = 100 to 0.7 T with the wall check relaxed to 3 Δr, in two
 # concurrent processes. Markdown tables in $OUT/v1.log, $OUT/v2.log.
 set -u

@@ -10,7 +10,7 @@ python3 tools/heave_validation.py --N 100 --periods 8 --out "$OUT" --wall-limit 
 python3 tools/heave_validation.py --N 100 --periods 4 --set 'numerics.scheme="les-sph"' --out "$OUT" --wall-limit "$W" > "$OUT/n100_les.log" 2>&1 &
 python3 tools/heave_validation.py --N 200 --periods 2 --out "$OUT" --wall-limit "$W" > "$OUT/n200.log" 2>&1 &
 python3 tools/c_delta_study.py --N 100 --periods 1 --device cuda:0 --out /tmp/v5 --wall-limit $((W / 2)) --variants \
-  "heave:numerics.ale_terms=true" "heave:numerics.wall=\"no-slip\"" > "$OUT/variants.log" 2>&1 &
+  "heave:numerics.ale_terms=\"pair\"" "heave:numerics.wall=\"no-slip\"" > "$OUT/variants.log" 2>&1 &
 wait
 rm -f "$OUT"/heave_N100*.ckpt.npz
 grep '^|' "$OUT/variants.log"

@@ -2,8 +2,8 @@
 check and print, every 200 steps, the deepest penetration past a wall line (in Δr), the max speed, and at the
 end E_diss and its parts at 0.1 T … 1 T and the closure.
 
-    python tools/wall_scan.py N [KEY=VALUE ...]     e.g.  python tools/wall_scan.py 25 numerics.ale_terms=True
-(values are Python literals; default run.periods = 1.0; CPU).
+    python tools/wall_scan.py N [KEY=VALUE ...]     e.g.  python tools/wall_scan.py 25 'numerics.ale_terms="gradient"'
+(values as in a case file, TOML; run.periods = $PERIODS, default 1.0; CPU).
 """
 import os
 import sys

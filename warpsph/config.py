@@ -372,7 +372,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
         "wall_model": _Key(_Enum("adami", "ghost"), "adami"),  # docs/walls.md
         "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
-        "ale_terms": _Key(_Bool(), False),  # deviation from (33), evidence in docs/walls.md
+        "ale_terms": _Key(_Enum("none", "pair", "gradient"), "none"),  # docs/walls.md
         "ale_free_surface": _Key(_Bool(), True),
         "cfl_c": _Key(_POS, 1.5),
         "cfl_v": _Key(_POS, 0.125),
@@ -498,7 +498,7 @@ class Numerics:
     wall_contact: bool
     wall_model: str
     shifting_wall_clip: float
-    ale_terms: bool
+    ale_terms: str
     ale_free_surface: bool
     cfl_c: float
     cfl_v: float

@@ -139,7 +139,7 @@ class SolverDeltaLES:
                                                            self.uij_max, self.n_neigh, self.ds])
         wp.launch(rhs.fluid_rhs, nf,
                   inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.mass, self.ds, self.grad_rho, self.mu_t,
-                          self.nu_delta, self.tau, self.fs, self.model.wall_mirror, self.kin, s],
+                          self.nu_delta, self.tau, self.grad_u, self.fs, self.model.wall_mirror, self.kin, s],
                   outputs=[self.kx, self.ku, self.kr, self.sums, self.maxs])
         self.red_sum(self.sums, self.stage_sum, s)
         self.red_max(self.maxs, self.stage_max, s)
