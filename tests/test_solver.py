@@ -11,6 +11,23 @@ from warpsph.solver import SolverDeltaLES
 from warpsph.state import State
 
 
+def _ale_run(heave_case, mode):
+    return _run_to_end(heave_case, **{"numerics.N": 16, "run.periods": 0.62, "numerics.ale_terms": mode})
+
+
+def _run_to_end(heave_case, **ov):
+    """Step a heave case on the CPU to its end time; return the case and its derived series."""
+    case = heave_case(**ov)
+    m = build_model(case, "cpu")
+    st = State(m)
+    sol = SolverDeltaLES(m, ring_capacity=200000, t_end=case.run_end_time)
+    while float(st.t.numpy()[0]) < case.run_end_time * (1 - 1e-12):
+        for _ in range(50):
+            sol.step(st)
+    sol.evaluate(st)
+    return case, derive_series(sol.read_series(), case.properties.g)
+
+
 def test_captured_step_is_bitwise_eager(heave_case):
     case = heave_case(**{"numerics.N": 12, "run.periods": 1.0})
     m = build_model(case, "cpu")
@@ -29,31 +46,11 @@ def test_captured_step_is_bitwise_eager(heave_case):
 
 def test_les_sph_budget_closes(heave_case):
     """Monaghan + SPS scheme: closure ε < 1e-4 ΔE and R_FF at round-off over the first 0.3 T."""
-    case = heave_case(**{"numerics.N": 16, "run.periods": 0.3, "numerics.scheme": "les-sph"})
-    m = build_model(case, "cpu")
-    st = State(m)
-    sol = SolverDeltaLES(m, ring_capacity=100000, t_end=case.run_end_time)
-    while float(st.t.numpy()[0]) < case.run_end_time * (1 - 1e-12):
-        for _ in range(50):
-            sol.step(st)
-    sol.evaluate(st)
-    ser = derive_series(sol.read_series(), case.properties.g)
+    case, ser = _run_to_end(heave_case, **{"numerics.N": 16, "run.periods": 0.3, "numerics.scheme": "les-sph"})
     assert np.abs(ser["eps"]).max() < 1e-4 * case.dE
     assert np.all(np.abs(ser["R_FF"]) <= 1e-5 * ser["R_FF_abs"] + 1e-12)
     assert np.all(ser["E_delta"] == 0) and np.all(ser["E_shift"] == 0)  # no δ-term, no shifting
     assert np.all(ser["P_Vturb"] <= 1e-12)
-
-
-def _ale_run(heave_case, mode):
-    case = heave_case(**{"numerics.N": 16, "run.periods": 0.62, "numerics.ale_terms": mode})
-    m = build_model(case, "cpu")
-    st = State(m)
-    sol = SolverDeltaLES(m, ring_capacity=200000, t_end=case.run_end_time)
-    while float(st.t.numpy()[0]) < case.run_end_time * (1 - 1e-12):
-        for _ in range(50):
-            sol.step(st)
-    sol.evaluate(st)
-    return case, derive_series(sol.read_series(), case.properties.g)
 
 
 @pytest.mark.slow
