@@ -10,7 +10,7 @@ both; no-slip: −ũ_w); the no-slip viscous term uses 2u_wall − ũ_w = −ũ_
 import warp as wp
 
 from .motion import stage_g_eff
-from .sph import SPHParams, eos_density, wendland_w
+from .sph import SPHParams, eos_density, wall_gaps, wall_normal, wendland_w
 
 wp.set_module_options({"enable_backward": False})
 
@@ -110,16 +110,8 @@ def wall_contact_acceleration(prm: SPHParams, xi: wp.vec2):
     a = wp.vec2(0.0, 0.0)
     dc = 0.25 * prm.dr
     w2 = prm.c0 * prm.c0 / (4.0 * prm.dr * prm.dr)
-    d = xi[0]
-    if d < dc:
-        a = a + wp.vec2(w2 * (dc - d), 0.0)
-    d = prm.L - xi[0]
-    if d < dc:
-        a = a - wp.vec2(w2 * (dc - d), 0.0)
-    d = xi[1]
-    if d < dc:
-        a = a + wp.vec2(0.0, w2 * (dc - d))
-    d = prm.D - xi[1]
-    if d < dc:
-        a = a - wp.vec2(0.0, w2 * (dc - d))
+    gaps = wall_gaps(prm, xi)
+    for k in range(4):
+        if gaps[k] < dc:
+            a = a + (w2 * (dc - gaps[k])) * wall_normal(k)
     return a

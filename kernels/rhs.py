@@ -13,7 +13,7 @@ from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan
                        viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
-from .sph import ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wendland_grad
+from .sph import ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps, wendland_grad
 
 wp.set_module_options({"enable_backward": False})
 
@@ -247,5 +247,6 @@ def fluid_rhs(
     elif xi[0] < -prm.wall_tol or xi[0] > prm.L + prm.wall_tol or xi[1] < -prm.wall_tol or xi[1] > prm.D + prm.wall_tol:
         bad = wp.float64(2.0)
     maxs[i, MAX_BAD] = bad
-    pen = wp.max(wp.max(-xi[0], xi[0] - prm.L), wp.max(-xi[1], xi[1] - prm.D)) / prm.dr
+    gaps = wall_gaps(prm, xi)
+    pen = -wp.min(wp.min(gaps[0], gaps[1]), wp.min(gaps[2], gaps[3])) / prm.dr
     maxs[i, MAX_PEN] = wp.float64(pen)

@@ -8,7 +8,7 @@ Dummy particles have δu = 0; les-sph has no shifting.
 """
 import warp as wp
 
-from .sph import SCHEME_LES_SPH, SPHParams
+from .sph import SCHEME_LES_SPH, SPHParams, wall_gaps, wall_normal
 
 wp.set_module_options({"enable_backward": False})
 
@@ -16,15 +16,12 @@ wp.set_module_options({"enable_backward": False})
 @wp.func
 def clip_into_walls(prm: SPHParams, xi: wp.vec2, d: wp.vec2, c: float):
     """Remove the component of δu that points into a wall (x = 0, L; y = 0, D) closer than c."""
+    gaps = wall_gaps(prm, xi)
     r = d
-    if xi[0] < c and r[0] < 0.0:
-        r = wp.vec2(0.0, r[1])
-    if prm.L - xi[0] < c and r[0] > 0.0:
-        r = wp.vec2(0.0, r[1])
-    if xi[1] < c and r[1] < 0.0:
-        r = wp.vec2(r[0], 0.0)
-    if prm.D - xi[1] < c and r[1] > 0.0:
-        r = wp.vec2(r[0], 0.0)
+    for k in range(4):
+        n = wall_normal(k)
+        if gaps[k] < c and wp.dot(r, n) < 0.0:
+            r = r - wp.dot(r, n) * n
     return r
 
 

@@ -80,6 +80,25 @@ def wendland_grad(rij: wp.vec2, r: float, h: float, alpha: float):
 
 
 @wp.func
+def wall_gaps(prm: SPHParams, xi: wp.vec2):
+    """Signed distances of a point to the four wall lines of the tank frame, positive inside:
+    (x, L − x, y, D − y) for the left, right, bottom and roof walls (inward normals +x, −x, +y, −y)."""
+    return wp.vec4(xi[0], prm.L - xi[0], xi[1], prm.D - xi[1])
+
+
+@wp.func
+def wall_normal(k: int):
+    """Inward unit normal of wall k in the order of `wall_gaps`."""
+    if k == 0:
+        return wp.vec2(1.0, 0.0)
+    if k == 1:
+        return wp.vec2(-1.0, 0.0)
+    if k == 2:
+        return wp.vec2(0.0, 1.0)
+    return wp.vec2(0.0, -1.0)
+
+
+@wp.func
 def eos_pressure(rho: float, rho0: float, c0: float):
     """Linear equation of state p = c0² (ρ − ρ0)  (paper eq. 33)."""
     return c0 * c0 * (rho - rho0)
