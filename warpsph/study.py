@@ -739,7 +739,6 @@ def group_stats(members, T, dP, dE, grid_points=DEFAULT_GRID_POINTS):
     ensemble-average curve E^ave_i = (1/R) Σ_j E^j_i (eq. 47) on the common grid; curves holds the grid, the
     members' E on it, the mean, the standard deviation and the detrended curves E − P̄t.
     """
-    from warpsph.analysis import AnalysisError, rate_per_period, regress_rate
 
     per = []
     for m in members:
@@ -757,19 +756,13 @@ def group_stats(members, T, dP, dE, grid_points=DEFAULT_GRID_POINTS):
     Eg = np.vstack([np.interp(grid, np.asarray(m["t"], float), np.asarray(m["E"], float)) for m in members])
     Emean = Eg.mean(axis=0)
     Estd = Eg.std(axis=0, ddof=1) if R > 1 else np.full_like(Emean, np.nan)
-    fit = regress_rate(grid, Emean)
-    avg = {"rate_W": fit["slope"], "rate_over_dP": _div(fit["slope"], dP), "one_minus_r2": fit["one_minus_r2"],
-           "intercept": fit["intercept"], "per_period": None}
-    if T and T > 0:
-        try:
-            r = rate_per_period(grid, Emean, T)
-            avg["per_period"] = {"n_periods": r["n_periods"], "mean_over_dP": _div(r["mean"], dP),
-                                 "std_over_dP": _div(r["std"], dP), "semi_std_over_dP": _div(r["semi_std"], dP),
-                                 "n_semi": r["n_semi"], "secant_mean_over_dP": _div(r["secant_mean"], dP)}
-        except AnalysisError as e:
-            avg["per_period_note"] = str(e)
+    # the ensemble-average curve gets the same regression and per-period rates as a member
+    st_avg = member_stats(grid, Emean, T, dP, dE)
+    avg = {k: st_avg[k] for k in ("rate_W", "rate_over_dP", "one_minus_r2", "intercept", "per_period")}
+    if "per_period_note" in st_avg:
+        avg["per_period_note"] = st_avg["per_period_note"]
     det = Eg - rates_W[:, None] * grid[None, :]
-    det_mean = Emean - fit["slope"] * grid
+    det_mean = Emean - avg["rate_W"] * grid
     # deviation from each member's own regression line, on the grid (what Fig. 17 shows, offset removed)
     dev = np.array([np.max(np.abs(Eg[k] - (per[k]["intercept"] + rates_W[k] * grid))) for k in range(R)])
     stats = {
