@@ -3,34 +3,22 @@ check and print, every 200 steps, the deepest penetration past a wall line (in Î
 end E_diss and its parts at 0.1 T â€¦ 1 T and the closure.
 
     python tools/wall_scan.py N [KEY=VALUE ...]     e.g.  python tools/wall_scan.py 25 'numerics.ale_terms="gradient"'
-(values as in a case file, TOML; run.periods = $PERIODS, default 1.0; CPU).
+(values as in a case file, TOML, as `warpsph run --set`; run.periods = $PERIODS, default 1.0; CPU).
 """
 import os
 import sys
 
 import numpy as np
-import warp as wp
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-wp.config.log_level = wp.LOG_WARNING
+from _diag import setup
 
-from warpsph.budget import derive_series  # noqa: E402
-from warpsph.config import load_case  # noqa: E402
-from warpsph.model import build_model  # noqa: E402
-from warpsph.solver import SolverDeltaLES  # noqa: E402
-from warpsph.state import State  # noqa: E402
+from warpsph.budget import derive_series
 
 
 def main(argv):
     N = int(argv[0])
-    ov = {"numerics.N": N, "run.periods": float(os.environ.get("PERIODS", "1.0"))}
-    for a in argv[1:]:
-        k, v = a.split("=", 1)
-        ov[k] = eval(v)  # noqa: S307 - a developer's diagnostic
-    case = load_case(os.path.join(os.path.dirname(__file__), "..", "cases", "heave_tank.toml"), overrides=ov)
-    m = build_model(case, "cpu")
-    st = State(m)
-    sol = SolverDeltaLES(m, ring_capacity=400000)
+    case, m, st, sol = setup("heave_tank", {"numerics.N": N, "run.periods": float(os.environ.get("PERIODS", "1.0"))},
+                             argv[1:], t_end=False)
     T, nf, L, D = case.motion.period, m.n_fluid, case.tank.L, case.tank.D
     worst, k = 0.0, 0
     while True:

@@ -1,0 +1,27 @@
+"""Shared set-up of the CPU diagnostics in tools/ (wall_scan, rest_scan, bottom_scan, trace_particle, ale_compare):
+load a shipped case with overrides given as KEY=VALUE (TOML values, as `warpsph run --set`) and build the
+model, a state and a solver on the CPU."""
+import os
+import sys
+
+import warp as wp
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+wp.config.log_level = wp.LOG_WARNING
+
+from warpsph.config import load_case, parse_override  # noqa: E402
+from warpsph.model import build_model  # noqa: E402
+from warpsph.solver import SolverDeltaLES  # noqa: E402
+from warpsph.state import State  # noqa: E402
+
+CASES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
+
+
+def setup(case_name, overrides, extra=(), t_end=True):
+    """(case, model, state, solver) for cases/<case_name>.toml with `overrides` (dict) and `extra` (KEY=VALUE);
+    t_end: the solver's last step lands on the case's end time (False: steps are never shortened)."""
+    ov = dict(overrides)
+    ov.update(dict(parse_override(a) for a in extra))
+    case = load_case(os.path.join(CASES, case_name + ".toml"), overrides=ov)
+    m = build_model(case, "cpu")
+    return case, m, State(m), SolverDeltaLES(m, ring_capacity=400000, t_end=case.run_end_time if t_end else None)
