@@ -201,25 +201,28 @@ def record_row(t: wp.array(dtype=wp.float64), dt: wp.array(dtype=wp.float64), st
 
 @wp.kernel
 def snapshot_store(t: wp.array(dtype=wp.float64), snap_next: wp.array(dtype=wp.float64),
-                   snap_count: wp.array(dtype=int), mu: float,
+                   snap_count: wp.array(dtype=int), mu: float, pid: wp.array(dtype=int),
                    x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2), p: wp.array(dtype=float),
                    rho: wp.array(dtype=float), mu_t: wp.array(dtype=float), vort: wp.array(dtype=float),
                    fs: wp.array(dtype=int),
                    sx: wp.array2d(dtype=wp.vec2), su: wp.array2d(dtype=wp.vec2), sp: wp.array2d(dtype=float),
                    srho: wp.array2d(dtype=float), smut: wp.array2d(dtype=float), svort: wp.array2d(dtype=float),
                    sfs: wp.array2d(dtype=int)):
-    """Copy the fields at t_n into a snapshot slot when t_n reaches the next output time (no host sync)."""
+    """Copy the fields at t_n into a snapshot slot when t_n reaches the next output time (no host sync).
+
+    Slot i holds particle pid[i] (kernels/reorder.py): snapshots are written in particle (model) order."""
     i = wp.tid()
     if t[0] < snap_next[0]:
         return
     k = snap_count[0] % sx.shape[0]
-    sx[k, i] = x[i]
-    su[k, i] = u[i]
-    sp[k, i] = p[i]
-    srho[k, i] = rho[i]
-    smut[k, i] = mu_t[i] / mu
-    svort[k, i] = vort[i]
-    sfs[k, i] = fs[i]
+    q = pid[i]
+    sx[k, q] = x[i]
+    su[k, q] = u[i]
+    sp[k, q] = p[i]
+    srho[k, q] = rho[i]
+    smut[k, q] = mu_t[i] / mu
+    svort[k, q] = vort[i]
+    sfs[k, q] = fs[i]
 
 
 @wp.kernel

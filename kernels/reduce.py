@@ -1,7 +1,11 @@
 """Deterministic float64 reductions of per-particle columns (gather form, no atomics).
 
-Two levels: each (chunk, column) thread sums a contiguous chunk serially, then one thread per column sums the
-chunk partials in order. The order is fixed, so CPU and GPU results are reproducible run to run.
+The per-particle contributions are stored column-major, ``vals[col, i]``, padded to a whole number of tiles with
+the operation's neutral element. Each level is one tiled launch: block (col, b) loads the tile
+``vals[col, b·TILE : (b+1)·TILE]`` and reduces it in shared memory (``wp.tile_sum`` / ``wp.tile_max``, a fixed
+tree), so a level cuts the length by TILE and the order of the additions never changes from run to run.
+Two launches cover up to 1 M particles, three up to 1 G. (Until 2026-12-12 one serial thread per chunk of √n
+particles and per column did this: loops of dependent loads; docs/performance.md has the measured difference.)
 """
 import warp as wp
 
@@ -9,39 +13,27 @@ wp.set_module_options({"enable_backward": False})
 
 OP_SUM = wp.constant(0)
 OP_MAX = wp.constant(1)
-
-
-@wp.func
-def _start(op: int):
-    if op == OP_MAX:
-        return wp.float64(-1.0e300)
-    return wp.float64(0.0)
-
-
-@wp.func
-def _combine(acc: wp.float64, v: wp.float64, op: int):
-    if op == OP_MAX:
-        return wp.max(acc, v)
-    return acc + v
+TILE = wp.constant(1024)  # elements per block and level
+NEUTRAL = {0: 0.0, 1: -1.0e300}  # host side: the padding of each operation
 
 
 @wp.kernel
-def reduce_partial(vals: wp.array2d(dtype=wp.float64), n: int, chunk: int, op: int,
-                   partial: wp.array2d(dtype=wp.float64)):
-    c, col = wp.tid()
-    start = c * chunk
-    end = wp.min(start + chunk, n)
-    acc = _start(op)
-    for k in range(start, end):
-        acc = _combine(acc, vals[k, col], op)
-    partial[c, col] = acc
+def reduce_level(vals: wp.array2d(dtype=wp.float64), op: int, out: wp.array2d(dtype=wp.float64)):
+    """out[col, b] = op over vals[col, b·TILE : (b+1)·TILE] (vals padded, so every tile is in bounds)."""
+    col, b = wp.tid()
+    t = wp.tile_load(vals[col], shape=TILE, offset=b * TILE)
+    if op == OP_MAX:
+        wp.tile_store(out[col], wp.tile_max(t), offset=b)
+    else:
+        wp.tile_store(out[col], wp.tile_sum(t), offset=b)
 
 
 @wp.kernel
-def reduce_final(partial: wp.array2d(dtype=wp.float64), nchunk: int, op: int, out: wp.array2d(dtype=wp.float64),
-                 row: int):
+def reduce_last(vals: wp.array2d(dtype=wp.float64), op: int, out: wp.array2d(dtype=wp.float64), row: int):
+    """out[row, col] = op over the single tile vals[col, 0:TILE] (the last level)."""
     col = wp.tid()
-    acc = _start(op)
-    for c in range(nchunk):
-        acc = _combine(acc, partial[c, col], op)
-    out[row, col] = acc
+    t = wp.tile_load(vals[col], shape=TILE, offset=0)
+    if op == OP_MAX:
+        wp.tile_store(out[row], wp.tile_max(t), offset=col)
+    else:
+        wp.tile_store(out[row], wp.tile_sum(t), offset=col)

@@ -2,8 +2,9 @@
 
 One gather loop per fluid particle evaluates every pair term of :mod:`.continuity` and :mod:`.momentum`,
 split into fluid (F) and boundary (B) neighbours where the energy budget needs it, then writes
-dr/dt = u + δu, du/dt, dρ/dt and one row of float64 per-particle contributions to the global sums
-(columns SUM_*) and maxima (columns MAX_*). Summed, the power columns obey exactly
+dr/dt = u + δu, du/dt, dρ/dt and the particle's float64 contributions to the global sums (sums[SUM_*, i])
+and maxima (maxs[MAX_*, i]), column-major so that the writes coalesce and kernels/reduce.py reads whole
+tiles. Summed, the power columns obey exactly
     dÊ_K/dt + dÊ_P/dt + dE_C/dt = P_V + P_V^turb + P_δ + P(δu) + P_B + P_NF + R_FF      (spec §4.3)
 """
 import warp as wp
@@ -212,41 +213,41 @@ def fluid_rhs(
     half = wp.float64(0.5)
     vt = kin[stage, 2]
     yt = kin[stage, 1]
-    sums[i, SUM_EK] = half * m * (ux * ux + uy * uy)
-    sums[i, SUM_EP] = m * g * wp.float64(xi[1])
-    sums[i, SUM_EC] = m * c02 * (wp.log(rr) + wp.float64(1.0) / rr - wp.float64(1.0))
-    sums[i, SUM_MV] = m * uy
-    sums[i, SUM_MU] = m * ux
-    sums[i, SUM_PV] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))
-    sums[i, SUM_PVT] = vi * (ux * wp.float64(fturb[0]) + uy * wp.float64(fturb[1]))
-    sums[i, SUM_PD] = vi * pr * wp.float64(dd)
-    sums[i, SUM_PS] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + vi * pr * wp.float64(cds) + g * m * wp.float64(dsi[1])
-    sums[i, SUM_PB] = vi * (ux * wp.float64(mp_b[0]) + uy * wp.float64(mp_b[1])) + vi * pr * wp.float64(cu_b)
+    sums[SUM_EK, i] = half * m * (ux * ux + uy * uy)
+    sums[SUM_EP, i] = m * g * wp.float64(xi[1])
+    sums[SUM_EC, i] = m * c02 * (wp.log(rr) + wp.float64(1.0) / rr - wp.float64(1.0))
+    sums[SUM_MV, i] = m * uy
+    sums[SUM_MU, i] = m * ux
+    sums[SUM_PV, i] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))
+    sums[SUM_PVT, i] = vi * (ux * wp.float64(fturb[0]) + uy * wp.float64(fturb[1]))
+    sums[SUM_PD, i] = vi * pr * wp.float64(dd)
+    sums[SUM_PS, i] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + vi * pr * wp.float64(cds) + g * m * wp.float64(dsi[1])
+    sums[SUM_PB, i] = vi * (ux * wp.float64(mp_b[0]) + uy * wp.float64(mp_b[1])) + vi * pr * wp.float64(cu_b)
     a_ff = vi * (ux * wp.float64(mp_f[0]) + uy * wp.float64(mp_f[1]))
     c_ff = vi * pr * wp.float64(cu_f)
-    sums[i, SUM_RFF] = a_ff + c_ff
-    sums[i, SUM_RFF_ABS] = wp.abs(a_ff) + wp.abs(c_ff)
-    sums[i, SUM_FDYN] = m * wp.float64(acc[1])
-    sums[i, SUM_FWALL] = vi * wp.float64(mp_b[1] + fv_b[1])
+    sums[SUM_RFF, i] = a_ff + c_ff
+    sums[SUM_RFF_ABS, i] = wp.abs(a_ff) + wp.abs(c_ff)
+    sums[SUM_FDYN, i] = m * wp.float64(acc[1])
+    sums[SUM_FWALL, i] = vi * wp.float64(mp_b[1] + fv_b[1])
     vyi = uy + vt
-    sums[i, SUM_EKI] = half * m * (ux * ux + vyi * vyi)
-    sums[i, SUM_EPI] = m * g * (wp.float64(xi[1]) + yt)
-    sums[i, SUM_MASS] = m
-    sums[i, SUM_PCT] = m * (ux * wp.float64(a_ct[0]) + uy * wp.float64(a_ct[1]))
+    sums[SUM_EKI, i] = half * m * (ux * ux + vyi * vyi)
+    sums[SUM_EPI, i] = m * g * (wp.float64(xi[1]) + yt)
+    sums[SUM_MASS, i] = m
+    sums[SUM_PCT, i] = m * (ux * wp.float64(a_ct[0]) + uy * wp.float64(a_ct[1]))
 
-    maxs[i, MAX_ACC] = wp.float64(wp.length(acc))
-    maxs[i, MAX_NUEFF] = wp.float64((prm.mu + mti) / rhoi)
-    maxs[i, MAX_NUD] = wp.float64(ndi)
-    maxs[i, MAX_U] = wp.float64(wp.length(ui))
-    maxs[i, MAX_P] = wp.float64(pi)
-    maxs[i, MAX_NEGP] = wp.float64(-pi)
-    maxs[i, MAX_MUT] = wp.float64(mti / prm.mu)
+    maxs[MAX_ACC, i] = wp.float64(wp.length(acc))
+    maxs[MAX_NUEFF, i] = wp.float64((prm.mu + mti) / rhoi)
+    maxs[MAX_NUD, i] = wp.float64(ndi)
+    maxs[MAX_U, i] = wp.float64(wp.length(ui))
+    maxs[MAX_P, i] = wp.float64(pi)
+    maxs[MAX_NEGP, i] = wp.float64(-pi)
+    maxs[MAX_MUT, i] = wp.float64(mti / prm.mu)
     bad = wp.float64(0.0)
     if wp.isnan(acc[0]) or wp.isnan(acc[1]) or wp.isnan(drho) or wp.isinf(acc[0]) or wp.isinf(acc[1]):
         bad = wp.float64(1.0)
     elif xi[0] < -prm.wall_tol or xi[0] > prm.L + prm.wall_tol or xi[1] < -prm.wall_tol or xi[1] > prm.D + prm.wall_tol:
         bad = wp.float64(2.0)
-    maxs[i, MAX_BAD] = bad
+    maxs[MAX_BAD, i] = bad
     gaps = wall_gaps(prm, xi)
     pen = -wp.min(wp.min(gaps[0], gaps[1]), wp.min(gaps[2], gaps[3])) / prm.dr
-    maxs[i, MAX_PEN] = wp.float64(pen)
+    maxs[MAX_PEN, i] = wp.float64(pen)

@@ -43,9 +43,10 @@ def _series(path):
 def test_resume_is_bitwise_identical(tmp_path):
     a = tmp_path / "a.h5"
     b = tmp_path / "b.h5"
-    assert main(_small(["--periods", "0.3", "--out", str(a)])) == 0
-    # b: stop after 120 steps (checkpoint), then resume to the same end
-    assert main(_small(["--periods", "0.3", "--out", str(b), "--max-steps", "100"])) == 0
+    ro = ["--set", "numerics.reorder_every=7"]  # reorder on both sides of the checkpoint (step 100 = 14·7 + 2)
+    assert main(_small(["--periods", "0.3", "--out", str(a)] + ro)) == 0
+    # b: stop after 100 steps (checkpoint), then resume to the same end
+    assert main(_small(["--periods", "0.3", "--out", str(b), "--max-steps", "100"] + ro)) == 0
     _, _, attrs = _series(b)
     assert attrs["status"] == "interrupted"
     assert main(["run", "--resume", str(b), "--quiet"]) == 0
@@ -58,8 +59,9 @@ def test_resume_is_bitwise_identical(tmp_path):
         assert np.array_equal(fa[k], fb[k]), k
     ca = np.load(str(a) + ".ckpt.npz")
     cb = np.load(str(b) + ".ckpt.npz")
-    for k in ("state_x", "state_u", "state_rho", "state_t", "state_work"):
+    for k in ("state_x", "state_u", "state_rho", "state_mass", "state_pid", "state_t", "state_work"):
         assert np.array_equal(ca[k], cb[k]), k
+    assert not np.array_equal(ca["state_pid"], np.arange(ca["state_pid"].size))  # the reordering did happen
 
 
 def test_sigkill_leaves_readable_file(tmp_path):

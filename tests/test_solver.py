@@ -29,7 +29,7 @@ def _run_to_end(heave_case, **ov):
 
 
 def test_captured_step_is_bitwise_eager(heave_case):
-    case = heave_case(**{"numerics.N": 12, "run.periods": 1.0})
+    case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.reorder_every": 7})  # reorder graph too
     m = build_model(case, "cpu")
     a, b = State(m), State(m)
     sa, sb = SolverDeltaLES(m), SolverDeltaLES(m)
@@ -42,6 +42,39 @@ def test_captured_step_is_bitwise_eager(heave_case):
     for k in na:
         assert np.array_equal(na[k], nb[k]), k
     assert na["step"][0] == 30
+
+
+def test_reordering_by_cell_changes_the_order_only(heave_case):
+    """Sorting the fluid particles by cell (kernels/reorder.py) permutes slots, carries mass and particle id with
+    them, and leaves the physics unchanged up to float32 round-off of the reordered neighbour sums."""
+    out = {}
+    for every in (0, 5):
+        case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.reorder_every": every,
+                             "numerics.shifting": False})  # shifting amplifies round-off the most; keep it simple
+        m = build_model(case, "cpu")
+        st = State(m)
+        sol = SolverDeltaLES(m, ring_capacity=1000)
+        for _ in range(41):
+            sol.step(st)
+        out[every] = (st, sol, m, derive_series(sol.read_series(), case.properties.g))
+    st, sol, m, ser = out[5]
+    nf = m.n_fluid
+    pid = st.pid.numpy()
+    assert sorted(pid[:nf]) == list(range(nf)) and np.array_equal(pid[nf:], np.arange(nf, m.n_total))
+    assert not np.array_equal(pid[:nf], np.arange(nf))
+    assert np.array_equal(st.mass.numpy(), m.mass.numpy()[pid])  # each mass went with its particle
+    # the slots are in cell order as of the last reordering (step 40): row-major cell keys never decrease
+    sup = m.params.support
+    x40 = st.x.numpy()[:nf]  # one step later: a particle moves ≪ one cell, so keys stay nearly sorted
+    keys = (np.floor(x40[:, 1] / sup) + 1) * 1000 + np.floor(x40[:, 0] / sup)
+    assert np.mean(np.diff(keys) >= 0) > 0.95
+    # same physics: positions in model order and the energy series agree to round-off (measured 2026-12-12 after
+    # 41 steps: positions identical, energies within 2e-18 ΔE; the bounds allow float32 round-off to grow)
+    f0, f5 = out[0][1].fields(out[0][0]), sol.fields(st)
+    assert np.abs(f0["x"] - f5["x"]).max() < 1e-6 * case.tank.L
+    ser0 = out[0][3]
+    for k in ("E_K", "E_C", "E_diss"):
+        assert np.abs(ser0[k] - ser[k]).max() < 1e-12 * case.dE, k
 
 
 def test_les_sph_budget_closes(heave_case):

@@ -1,16 +1,24 @@
 """Benchmark of the RK4 step (issue 7): particles, neighbours, ms per step, particle-steps/s, pair interactions/s,
-and the bare neighbour-count ceiling on the same particles.
+the bare neighbour-count ceiling on the same particles, GPU memory and the share of device time per kernel.
 
-    python tools/bench.py --device cuda:0 --N 50 100 200 400 800 [--steps 50] [--json out.json]
-    python tools/bench.py --device cpu --N 25 50
+    python tools/bench.py --device cuda:0 --N 50 100 200 400 800 [--steps 50] [--json out.json] [--order ...]
+    python tools/bench.py --device cpu --N 25 50 --no-capture
 The case is the paper's heave tank at t = 0 (hydrostatic lattice); the step is graph-captured on CUDA.
+--order picks the particle order the steps run on:
+  lattice    the initial row-major lattice order (what a run has at t = 0: the best case without reordering);
+  scrambled  a random permutation of the fluid slots, the order after many periods of mixing, never reordered;
+  reordered  the same scrambled start, then sorted by cell (kernels/reorder.py) before timing; the cost of one
+             reordering is timed separately and reported per step at `numerics.reorder_every`.
+The kernel profile is one eager step timed with Warp's activity timing (wp.timing_begin, CUDA only).
 """
 import argparse
 import json
 import os
 import sys
 import time
+from collections import defaultdict
 
+import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
@@ -25,18 +33,53 @@ from warpsph.solver import SolverDeltaLES  # noqa: E402
 from warpsph.state import State  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
-PASSES_PER_STAGE = 4  # walls, gradients, RHS, + free surface/vicinity at stage 0 (2 passes, once per step)
 
 
-def bench_one(N, device, steps, capture):
+def scramble(st, nf, seed=1):
+    """Randomly permute the fluid slots of a state (x, u, ρ, mass, pid together): the physics is unchanged."""
+    perm = np.random.default_rng(seed).permutation(nf)
+    for k in ("x", "u", "rho", "mass", "pid"):
+        a = getattr(st, k).numpy()
+        a[:nf] = a[perm]
+        getattr(st, k).assign(a)
+
+
+def kernel_profile(sol, st, device):
+    """Device time per kernel name over one eager step (ms), largest first; CUDA only."""
+    if not device.startswith("cuda"):
+        return None
+    wp.synchronize_device(device)
+    wp.timing_begin(cuda_filter=wp.TIMING_ALL)
+    sol._step_launches(st)
+    res = wp.timing_end()
+    agg = defaultdict(float)
+    for r in res:
+        agg[r.name] += r.elapsed
+    return sorted(agg.items(), key=lambda kv: -kv[1])
+
+
+def bench_one(N, device, steps, capture, order):
     case = load_case(os.path.join(ROOT, "heave_tank.toml"), overrides={"numerics.N": N, "run.periods": 100.0})
     with wp.ScopedDevice(device):
         m = build_model(case, device)
         st = State(m)
+        if order != "lattice":
+            scramble(st, m.n_fluid)
         sol = SolverDeltaLES(m, ring_capacity=max(4096, steps + 10))
+        every = sol.reorder_every
+        sol.reorder_every = 0  # reorder explicitly below, so that the timed steps are all plain steps
         sol.step(st)  # compile / load
         if capture:
             sol.capture(st)
+        t_reorder = None
+        if every and order == "reordered":
+            sol._reorder_launches(st)  # compile, and sort the scrambled slots by cell
+            wp.synchronize_device(device)
+            t0 = time.perf_counter()
+            for _ in range(5):
+                sol._reorder_launches(st)
+            wp.synchronize_device(device)
+            t_reorder = (time.perf_counter() - t0) / 5
         sol.step(st)
         wp.synchronize_device(device)
         t0 = time.perf_counter()
@@ -44,6 +87,7 @@ def bench_one(N, device, steps, capture):
             sol.step(st)
         wp.synchronize_device(device)
         dt_step = (time.perf_counter() - t0) / steps
+        prof = kernel_profile(sol, st, device)
         # neighbour statistics and the bare neighbour-count ceiling over the same particles
         cnt = wp.zeros(m.n_total, dtype=int)
         wp.launch(neighbors.count_neighbors, m.n_total, inputs=[m.params, sol.grid.id, st.x, cnt])
@@ -65,10 +109,17 @@ def bench_one(N, device, steps, capture):
     ceiling_pairs = float(nn.sum()) / t_count
     # the ceiling expressed as an equivalent step: every neighbour pass of a step at the bare-count rate
     step_ceiling = pairs_step / ceiling_pairs
-    return dict(N=N, device=device, n_fluid=nf, n_boundary=m.n_boundary, neighbours_mean=float(nn[:nf].mean()),
-                ms_per_step=dt_step * 1e3, particle_steps_per_s=n / dt_step, pairs_per_s=pairs_step / dt_step,
-                rhs_evals_per_step=4, bare_count_ms=t_count * 1e3, ceiling_pairs_per_s=ceiling_pairs,
-                fraction_of_ceiling=step_ceiling / dt_step, gpu_mem_used_GiB=mem, captured=capture)
+    r = dict(N=N, device=device, order=order, n_fluid=nf, n_boundary=m.n_boundary,
+             neighbours_mean=float(nn[:nf].mean()), ms_per_step=dt_step * 1e3, particle_steps_per_s=n / dt_step,
+             pairs_per_s=pairs_step / dt_step, rhs_evals_per_step=4, bare_count_ms=t_count * 1e3,
+             ceiling_pairs_per_s=ceiling_pairs, fraction_of_ceiling=step_ceiling / dt_step, gpu_mem_used_GiB=mem,
+             captured=capture, reorder_every=every,
+             reorder_ms=t_reorder * 1e3 if t_reorder is not None else None)
+    if prof is not None:
+        tot = sum(v for _, v in prof)
+        r["profile_ms"] = {k: v for k, v in prof}
+        r["profile_total_ms"] = tot
+    return r
 
 
 def main(argv=None):
@@ -77,23 +128,38 @@ def main(argv=None):
     p.add_argument("--N", type=int, nargs="+", default=[50, 100, 200])
     p.add_argument("--steps", type=int, default=50)
     p.add_argument("--no-capture", action="store_true")
+    p.add_argument("--order", nargs="+", default=["lattice"], choices=["lattice", "scrambled", "reordered"])
+    p.add_argument("--profile-top", type=int, default=8, help="kernels listed per size in the profile table")
     p.add_argument("--json", default=None)
     a = p.parse_args(argv)
     wp.init()
     rows = []
     for N in a.N:
-        r = bench_one(N, a.device, a.steps, capture=not a.no_capture)
-        rows.append(r)
-        print(json.dumps(r), flush=True)
+        for order in a.order:
+            r = bench_one(N, a.device, a.steps, capture=not a.no_capture, order=order)
+            rows.append(r)
+            print(json.dumps(r), flush=True)
     name = wp.get_device(a.device).name
     print(f"\ndevice: {a.device} ({name}), warp {wp.__version__}, {time.strftime('%Y-%m-%d')}")
-    print("| N | fluid | wall | nbrs | ms/step | particle-steps/s | pairs/s | bare count ms | ceiling fraction | GPU GiB |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| N | order | fluid | wall | nbrs | ms/step | particle-steps/s | pairs/s | bare count ms | ceiling fraction "
+          "| reorder ms (per step) | GPU GiB |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         mem = f"{r['gpu_mem_used_GiB']:.2f}" if r["gpu_mem_used_GiB"] is not None else "-"
-        print(f"| {r['N']} | {r['n_fluid']} | {r['n_boundary']} | {r['neighbours_mean']:.1f} | {r['ms_per_step']:.2f} | "
-              f"{r['particle_steps_per_s']:.3g} | {r['pairs_per_s']:.3g} | {r['bare_count_ms']:.3f} | "
-              f"{r['fraction_of_ceiling']:.2f} | {mem} |")
+        ro = (f"{r['reorder_ms']:.3f} ({r['reorder_ms'] / r['reorder_every']:.4f})" if r["reorder_ms"] is not None
+              else "-")
+        print(f"| {r['N']} | {r['order']} | {r['n_fluid']} | {r['n_boundary']} | {r['neighbours_mean']:.1f} | "
+              f"{r['ms_per_step']:.3f} | {r['particle_steps_per_s']:.3g} | {r['pairs_per_s']:.3g} | "
+              f"{r['bare_count_ms']:.3f} | {r['fraction_of_ceiling']:.2f} | {ro} | {mem} |")
+    prof_rows = [r for r in rows if "profile_ms" in r]
+    if prof_rows:
+        print("\nShare of device time per kernel (one eager step; the captured step's time in brackets)")
+        print("| N | order | eager kernels ms (captured ms) | top kernels: share |")
+        print("|---|---|---|---|")
+        for r in prof_rows:
+            tot = r["profile_total_ms"]
+            top = ", ".join(f"{k} {v / tot:.0%}" for k, v in list(r["profile_ms"].items())[:a.profile_top])
+            print(f"| {r['N']} | {r['order']} | {tot:.3f} ({r['ms_per_step']:.3f}) | {top} |")
     if a.json:
         with open(a.json, "w") as fh:
             json.dump(rows, fh, indent=1)

@@ -1,6 +1,6 @@
 """Long heave runs for docs/validation.md (issues 2, 3): run the paper's case at a given N, then analyse it.
 
-    python tools/heave_validation.py --N 100 --periods 8 [--set numerics.wall_tolerance=4] [--out DIR]
+    python tools/heave_validation.py --N 100 --periods 8 [--set numerics.wall_tolerance=4] [--out DIR] [--resume]
 Prints the analysis (first impact, E_diss split at --t-split, regression rate, closure, Δt bounds) and writes
 DIR/heave_N<N>.h5 and DIR/heave_N<N>_analysis.json. Snapshots are kept sparse so the file stays small.
 """
@@ -29,6 +29,7 @@ def main(argv=None):
     p.add_argument("--out", default=os.environ.get("OUT", "."))
     p.add_argument("--t-split", default=None)
     p.add_argument("--wall-limit", type=float, default=None)
+    p.add_argument("--resume", action="store_true", help="continue DIR/heave_N<N>.h5 from its checkpoint")
     a = p.parse_args(argv)
     ov = {"numerics.N": a.N, "run.periods": a.periods, "output.snapshot_every": 1.0, "output.fields": ["x", "muT_mu"],
           "output.series_every": max(1, a.N // 25)}
@@ -39,7 +40,8 @@ def main(argv=None):
     t0 = time.time()
     status = "?"
     try:
-        res = Simulation(case, out=out, device=a.device, quiet=True, wall_limit=a.wall_limit).run()
+        res = Simulation(case, out=out, device=a.device, quiet=True, wall_limit=a.wall_limit,
+                         resume=a.resume).run()
         status = res["status"]
     except SimulationError as e:
         status = f"failed: {e}"

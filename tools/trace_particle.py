@@ -25,7 +25,7 @@ def main(argv):
         k += 1
         t = float(st.t.numpy()[0]) / T
         if mode == "--first-out":
-            x = st.x.numpy()[:nf]
+            x = st.in_model_order(st.x.numpy(), nf)  # particle (model) indices, whatever the slot order
             pen = np.stack([-x[:, 0], x[:, 0] - L, -x[:, 1], x[:, 1] - D], 1).max(1) / dr
             i = int(np.argmax(pen))
             if pen[i] > 0.5 or t > t1:
@@ -34,6 +34,7 @@ def main(argv):
                 xa = sol.xs.numpy()
                 xa[:nf] = f["x"]
                 p = sol.p.numpy()
+                p[:nf] = f["p"]
                 d = np.linalg.norm(xa - xa[i], axis=1)
                 for j in np.argsort(d)[:20]:
                     print(f"  {'F' if j < nf else 'B'} {j:6d} d/dr={d[j] / dr:5.2f} "

@@ -388,6 +388,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "sps_CI": _Key(_NONNEG, 0.0066),
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
+        "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
     },
     "motion": {
         "kind": _Key(_Enum("harmonic", "none", "constant", "table"), "harmonic"),
@@ -514,6 +515,7 @@ class Numerics:
     sps_CI: float
     lsingular: float
     wall_tolerance: float
+    reorder_every: int = 100
 
 
 @dataclass(frozen=True)

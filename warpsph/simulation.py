@@ -186,6 +186,12 @@ class Simulation:
         mine = json.loads(json.dumps(self.case.to_dict()))
         saved["run"].pop("periods", None), mine["run"].pop("periods", None)
         saved["run"].pop("t_end", None), mine["run"].pop("t_end", None)
+        from warpsph.config import SCHEMA
+
+        for sec, keys in SCHEMA.items():  # keys added to the format after the checkpoint, at their defaults
+            for k, spec in keys.items():
+                if sec in saved and sec in mine and k not in saved[sec] and mine[sec].get(k) == spec.default:
+                    mine[sec].pop(k, None)
         if saved != mine:
             raise ValueError("--resume: the case differs from the checkpoint's (only run.periods / run.t_end may "
                              "change on resume)")
@@ -226,8 +232,8 @@ class Simulation:
         if np.any(bad > 0) or not np.all(np.isfinite(rows["E_K"])):
             k = int(np.argmax(bad > 0)) if np.any(bad > 0) else int(np.argmax(~np.isfinite(rows["E_K"])))
             t = rows["t"][k]
-            x = self.state.x.numpy()[: self.model.n_fluid]
-            u = self.state.u.numpy()[: self.model.n_fluid]
+            x = self.state.in_model_order(self.state.x.numpy(), self.model.n_fluid)  # particle indices of the model
+            u = self.state.in_model_order(self.state.u.numpy(), self.model.n_fluid)
             nan = ~np.all(np.isfinite(x), axis=1) | ~np.all(np.isfinite(u), axis=1)
             tol = self.model.params.wall_tol  # the first dummy layer, Δr/2 beyond the wall
             out = (x[:, 0] < -tol) | (x[:, 0] > c.tank.L + tol) | (x[:, 1] < -tol) | (x[:, 1] > c.tank.D + tol)

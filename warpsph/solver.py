@@ -14,8 +14,8 @@ import math
 import numpy as np
 import warp as wp
 
-from warpsph.kernels import (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, rhs,
-                             shifting, sph)
+from warpsph.kernels import (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, reorder,
+                             rhs, shifting, sph)
 from warpsph.kernels.integrate import N_ROW, N_WORK, ROW_COLUMNS
 
 __all__ = ["SolverDeltaLES", "RK4_B", "RK4_C"]
@@ -25,20 +25,37 @@ RK4_C = (0.0, 0.5, 0.5, 1.0)  # stage times
 
 
 class _Reducer:
-    """Deterministic two-level column reduction into row `row` of `out`."""
+    """Deterministic float64 column reduction (kernels/reduce.py) of ``vals[ncol, n_pad]`` into row `row` of `out`.
+
+    ``vals`` (allocated here, padded with the neutral element) is what the RHS kernel writes its per-particle
+    contributions into; the level buffers are allocated once, so a call launches only (no allocation in a step).
+    """
 
     def __init__(self, n, ncol, op, device):
-        self.n = n
+        T = int(reduce.TILE)
+        neutral = reduce.NEUTRAL[int(op)]
+        pad = lambda m: max(T, -(-m // T) * T)  # noqa: E731
+        self.op = int(op)
+        self.vals = wp.full((ncol, pad(n)), neutral, dtype=wp.float64, device=device)
+        self.levels = []  # (input, output, blocks) of each level but the last
+        src, m = self.vals, pad(n)
+        while m > T:
+            blocks = m // T
+            dst = wp.full((ncol, pad(blocks)), neutral, dtype=wp.float64, device=device)
+            self.levels.append((src, dst, blocks))
+            src, m = dst, pad(blocks)
+        self.last = src
         self.ncol = ncol
-        self.op = op
-        self.chunk = max(64, int(math.ceil(math.sqrt(n))))
-        self.nchunk = (n + self.chunk - 1) // self.chunk
-        self.partial = wp.zeros((self.nchunk, ncol), dtype=wp.float64, device=device)
+        self.n = n
 
-    def __call__(self, vals, out, row):
-        wp.launch(reduce.reduce_partial, dim=(self.nchunk, self.ncol), inputs=[vals, self.n, self.chunk, self.op,
-                                                                              self.partial])
-        wp.launch(reduce.reduce_final, dim=self.ncol, inputs=[self.partial, self.nchunk, self.op, out, row])
+    def __call__(self, out, row):
+        for src, dst, blocks in self.levels:
+            wp.launch_tiled(reduce.reduce_level, dim=(self.ncol, blocks), inputs=[src, self.op, dst],
+                            block_dim=BLOCK_DIM)
+        wp.launch_tiled(reduce.reduce_last, dim=self.ncol, inputs=[self.last, self.op, out, row], block_dim=BLOCK_DIM)
+
+
+BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
 
 class SolverDeltaLES:
@@ -86,12 +103,11 @@ class SolverDeltaLES:
         self.grad_u, self.mu_t, self.nu_delta, self.tau = z(nf, wp.mat22), z(nf, float), z(nf, float), z(nf, wp.mat22)
         self.vort, self.shift_sum, self.uij_max, self.n_neigh = z(nf, float), z(nf, wp.vec2), z(nf, float), z(nf, int)
         self.fs_raw, self.fs = z(nf, int), z(nf, int)
-        self.sums = z((nf, rhs.N_SUM), wp.float64)
-        self.maxs = z((nf, rhs.N_MAX), wp.float64)
         self.stage_sum = z((4, rhs.N_SUM), wp.float64)
         self.stage_max = z((4, rhs.N_MAX), wp.float64)
         self.red_sum = _Reducer(nf, rhs.N_SUM, int(reduce.OP_SUM), dev)
         self.red_max = _Reducer(nf, rhs.N_MAX, int(reduce.OP_MAX), dev)
+        self.sums, self.maxs = self.red_sum.vals, self.red_max.vals  # [column, particle], padded
         self.kin = z((4, 4), wp.float64)
         self.dt = wp.full(1, 1.0e-6, dtype=wp.float64, device=dev)
         self.bound = z(1, int)
@@ -114,15 +130,23 @@ class SolverDeltaLES:
         self.snap_step = z(S, int)
         self.graph = None
         self._graph_state = None
+        # reordering by cell (kernels/reorder.py): sort buffers (radix sort needs 2 n) and gather targets
+        self.reorder_every = int(getattr(case.numerics, "reorder_every", 0))
+        if self.reorder_every:
+            self.sort_keys, self.sort_perm = z(2 * nf, int), z(2 * nf, int)
+            self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid = (z(nf, wp.vec2), z(nf, wp.vec2), z(nf, float),
+                                                                           z(nf, float), z(nf, int))
+            self.ncx = int(math.ceil(L / cell)) + 3
+        self.graph_reorder = None
 
     # ------------------------------------------------------------------ right-hand side of one stage
-    def _rhs(self, x, u, rho, t, s):
+    def _rhs(self, x, u, rho, mass, t, s):
         prm, nf, nb, n = self.prm, self.model.n_fluid, self.model.n_boundary, self.model.n_total
         wp.launch(motion.stage_kinematics, 1, inputs=[self.model.motion, t, self.dt, RK4_C[s], s, self.kin])
         wp.launch(neighbors.positions_to_points, n, inputs=[x, self.points])
         self.grid.build(self.points, prm.support)
         gid = self.grid.id
-        wp.launch(sph.eos_update, nf, inputs=[prm, rho, self.model.mass, self.p, self.vol])
+        wp.launch(sph.eos_update, nf, inputs=[prm, rho, mass, self.p, self.vol])
         if self.model.case.numerics.wall_model == "ghost":
             wp.launch(boundary.ghost_wall_update, nb,
                       inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.wall_image, self.kin, s])
@@ -138,11 +162,11 @@ class SolverDeltaLES:
         wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.lam, self.normal, self.fs, self.shift_sum,
                                                            self.uij_max, self.n_neigh, self.ds])
         wp.launch(rhs.fluid_rhs, nf,
-                  inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.mass, self.ds, self.grad_rho, self.mu_t,
+                  inputs=[prm, gid, x, u, rho, self.p, self.vol, mass, self.ds, self.grad_rho, self.mu_t,
                           self.nu_delta, self.tau, self.grad_u, self.fs, self.model.wall_mirror, self.kin, s],
                   outputs=[self.kx, self.ku, self.kr, self.sums, self.maxs])
-        self.red_sum(self.sums, self.stage_sum, s)
-        self.red_max(self.maxs, self.stage_max, s)
+        self.red_sum(self.stage_sum, s)
+        self.red_max(self.stage_max, s)
 
     def _step_launches(self, state, force_row=0):
         nf = self.model.n_fluid
@@ -153,7 +177,7 @@ class SolverDeltaLES:
                 x, u, rho = state.x, state.u, state.rho
             else:
                 x, u, rho = self.xs, self.us, self.rs
-            self._rhs(x, u, rho, state.t, s)
+            self._rhs(x, u, rho, state.mass, state.t, s)
             if s == 0:
                 wp.launch(integrate.select_time_step, 1, inputs=[sp, self.stage_max, state.t, self.dt, self.bound,
                                                                  state.bound_counts])
@@ -164,7 +188,7 @@ class SolverDeltaLES:
                                                            self.probe_out, self.series_every, force_row,
                                                            self.ring, self.rows])
                 wp.launch(integrate.snapshot_store, nf,
-                          inputs=[state.t, self.snap_next, self.snap_count, self.prm.mu, x, u, self.p, rho,
+                          inputs=[state.t, self.snap_next, self.snap_count, self.prm.mu, state.pid, x, u, self.p, rho,
                                   self.mu_t, self.vort, self.fs] + [self.snap[k] for k in
                                                                     ("x", "u", "p", "rho", "muT_mu", "vorticity",
                                                                      "fs")])
@@ -179,24 +203,59 @@ class SolverDeltaLES:
                               self.kx, self.ku, self.kr, self.dt, RK4_B[s], c_next, int(s == 0), int(s == 3)])
         wp.launch(integrate.advance_clock, 1, inputs=[state.t, self.dt, state.step])
 
+    def _reorder_launches(self, state):
+        nf = self.model.n_fluid
+        wp.launch(reorder.cell_keys, nf, inputs=[self.prm, state.x, self.ncx, self.sort_keys, self.sort_perm])
+        wp.utils.radix_sort_pairs(self.sort_keys, self.sort_perm, nf)
+        wp.launch(reorder.gather_state, nf, inputs=[self.sort_perm, state.x, state.u, state.rho, state.mass, state.pid,
+                                                    self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid])
+        for dst, src in ((state.x, self.ro_x), (state.u, self.ro_u), (state.rho, self.ro_rho),
+                         (state.mass, self.ro_mass), (state.pid, self.ro_pid)):
+            wp.copy(dst, src, count=nf)
+
+    def reorder(self, state):
+        """Sort the fluid particles of `state` by cell (the physics is unchanged; sums change at round-off)."""
+        if not self.reorder_every:
+            return
+        if self.graph_reorder is not None and self._graph_state is state:
+            wp.capture_launch(self.graph_reorder)
+        else:
+            self._reorder_launches(state)
+
     # ------------------------------------------------------------------ public API
     def step(self, state_in, state_out=None):
-        """Advance one RK4 step (Δt chosen on the device). ``state_out`` defaults to ``state_in`` (in place)."""
+        """Advance one RK4 step (Δt chosen on the device). ``state_out`` defaults to ``state_in`` (in place).
+
+        Every `numerics.reorder_every` steps (counted by the state's step number, so a resumed run reorders at
+        the same steps as the uninterrupted one) the fluid particles are first sorted by cell."""
         if state_out is not None and state_out is not state_in:
             state_out.assign(state_in)
         state = state_out if state_out is not None else state_in
+        if self.reorder_every:
+            k = getattr(state, "host_step", None)
+            if k is None:  # one host read per State, at its first step here
+                k = int(state.step.numpy()[0])
+            if k > 0 and k % self.reorder_every == 0:
+                self.reorder(state)
+            state.host_step = k + 1
         if self.graph is not None and self._graph_state is state:
             wp.capture_launch(self.graph)
         else:
             self._step_launches(state)
 
     def capture(self, state):
-        """Capture one step on `state` as a graph; later ``step(state)`` calls replay it."""
-        for m in (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, rhs, shifting, sph):
+        """Capture one step on `state` as a graph (and the reordering as another); later ``step(state)`` calls
+        replay them."""
+        for m in (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, reorder, rhs,
+                  shifting, sph):
             wp.load_module(m, device=self.device)
         with wp.ScopedCapture(device=self.device) as cap:
             self._step_launches(state)
         self.graph = cap.graph
+        if self.reorder_every:
+            with wp.ScopedCapture(device=self.device) as cap:
+                self._reorder_launches(state)
+            self.graph_reorder = cap.graph
         self._graph_state = state
 
     def evaluate(self, state):
@@ -241,12 +300,15 @@ class SolverDeltaLES:
         return out
 
     def fields(self, state):
-        """Current per-particle diagnostics of the last evaluated stage (host copies, for tests and tools)."""
+        """Current per-particle diagnostics of the last evaluated stage (host copies in model order, for tests
+        and tools)."""
         nf = self.model.n_fluid
+        o = lambda a: state.in_model_order(a, nf)  # noqa: E731
         return {
-            "x": state.x.numpy()[:nf], "u": state.u.numpy()[:nf], "rho": state.rho.numpy()[:nf],
-            "p": self.p.numpy()[:nf], "lam": self.lam.numpy(), "normal": self.normal.numpy(), "fs": self.fs.numpy(),
-            "mu_t": self.mu_t.numpy(), "nu_delta": self.nu_delta.numpy(), "vort": self.vort.numpy(),
-            "ds": self.ds.numpy()[:nf], "n_neigh": self.n_neigh.numpy(), "dudt": self.ku.numpy(),
-            "p_wall": self.p.numpy()[nf:], "sums": self.sums.numpy(), "maxs": self.maxs.numpy(),
+            "x": o(state.x.numpy()), "u": o(state.u.numpy()), "rho": o(state.rho.numpy()),
+            "p": o(self.p.numpy()), "lam": o(self.lam.numpy()), "normal": o(self.normal.numpy()),
+            "fs": o(self.fs.numpy()), "mu_t": o(self.mu_t.numpy()), "nu_delta": o(self.nu_delta.numpy()),
+            "vort": o(self.vort.numpy()), "ds": o(self.ds.numpy()), "n_neigh": o(self.n_neigh.numpy()),
+            "dudt": o(self.ku.numpy()), "p_wall": self.p.numpy()[nf:], "sums": o(self.sums.numpy()[:, :nf].T),
+            "maxs": o(self.maxs.numpy()[:, :nf].T),
         }

@@ -13,9 +13,11 @@ class State:
     """Particle fields (fluid + dummies, float32), the clock (float64) and the integrated works (float64).
 
     Dummy entries of u, rho hold the extrapolated wall values of the last stage evaluated on this state.
+    The fluid particles may be reordered by cell (kernels/reorder.py): slot i holds particle ``pid[i]`` (its index
+    in the model, i.e. in the initial lattice), with its mass; the dummies keep their slots.
     """
 
-    FIELDS = ("x", "u", "rho")
+    FIELDS = ("x", "u", "rho", "mass", "pid")
     CLOCK = ("t", "step", "work", "bound_counts")
 
     def __init__(self, model, device=None):
@@ -28,22 +30,38 @@ class State:
         rho = np.full(n, model.params.rho0, np.float32)
         rho[: model.n_fluid] = model.rho_init
         self.rho = wp.array(rho, dtype=float, device=device)
+        self.mass = wp.clone(model.mass, device=device)
+        self.pid = wp.array(np.arange(n, dtype=np.int32), dtype=int, device=device)
         self.t = wp.zeros(1, dtype=wp.float64, device=device)
         self.step = wp.zeros(1, dtype=int, device=device)
         self.work = wp.zeros(N_WORK, dtype=wp.float64, device=device)
         self.bound_counts = wp.zeros(5, dtype=int, device=device)
+        self.host_step = None  # the solver's host copy of `step` (reordering cadence); None: read it once
 
     def to_numpy(self) -> dict:
         return {k: getattr(self, k).numpy().copy() for k in self.FIELDS + self.CLOCK}
 
     def load_numpy(self, data: dict):
+        self.host_step = None
         for k in self.FIELDS + self.CLOCK:
             arr = getattr(self, k)
+            if k in ("mass", "pid") and k not in data:
+                continue  # checkpoint written before reordering existed: particles in model order
             src = np.asarray(data[k])
             if src.shape != arr.numpy().shape:
                 raise ValueError(f"state field {k!r}: shape {src.shape} does not match the model {arr.shape}")
             arr.assign(wp.array(src, dtype=arr.dtype, device=self.device))
 
+    def in_model_order(self, values, n=None):
+        """Host copy of per-slot `values` (first n slots, default all fluid+dummy) rearranged into model order."""
+        pid = self.pid.numpy()
+        v = np.asarray(values)
+        n = v.shape[0] if n is None else n
+        out = np.empty_like(v[:n])
+        out[pid[:n]] = v[:n]
+        return out
+
     def assign(self, other: "State"):
+        self.host_step = other.host_step
         for k in self.FIELDS + self.CLOCK:
             wp.copy(getattr(self, k), getattr(other, k))

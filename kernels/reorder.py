@@ -1,0 +1,41 @@
+"""Particle reordering by cell (issue 7): fluid particles that are close in space become close in memory.
+
+The neighbour loops gather x, u, ρ, p, V of every neighbour; after a few periods of sloshing the initial
+lattice order is scrambled and those loads scatter over the whole arrays. Sorting the fluid particles by a
+row-major cell key (cells of one support radius, the hash grid's) every `numerics.reorder_every` steps keeps
+the loads of a warp in a few cache lines. The permutation travels with the particles: `State.pid` holds the
+original index of the particle in each slot, so snapshots, checkpoints and diagnostics stay in particle order.
+The dummy particles never move and are never reordered.
+"""
+import warp as wp
+
+from .sph import SPHParams
+
+wp.set_module_options({"enable_backward": False})
+
+
+@wp.kernel
+def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, keys: wp.array(dtype=int),
+              perm: wp.array(dtype=int)):
+    """keys[i] = row-major index of the cell of particle i (cells of side 2h from (−2h, −2h)); perm[i] = i."""
+    i = wp.tid()
+    xi = x[i]
+    cx = wp.clamp(int(wp.floor(xi[0] / prm.support)) + 1, 0, ncx - 1)
+    cy = wp.max(int(wp.floor(xi[1] / prm.support)) + 1, 0)
+    keys[i] = cy * ncx + cx
+    perm[i] = i
+
+
+@wp.kernel
+def gather_state(perm: wp.array(dtype=int), x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2),
+                 rho: wp.array(dtype=float), mass: wp.array(dtype=float), pid: wp.array(dtype=int),
+                 xo: wp.array(dtype=wp.vec2), uo: wp.array(dtype=wp.vec2), rhoo: wp.array(dtype=float),
+                 masso: wp.array(dtype=float), pido: wp.array(dtype=int)):
+    """Slot i of the new order takes the particle in slot perm[i] of the old one."""
+    i = wp.tid()
+    j = perm[i]
+    xo[i] = x[j]
+    uo[i] = u[j]
+    rhoo[i] = rho[j]
+    masso[i] = mass[j]
+    pido[i] = pid[j]
