@@ -63,14 +63,6 @@ def test_dask_cluster_matches_local_engine(tmp_path):
         assert m["worker"].startswith("tcp://") and m["pid"] != os.getpid() and m["runs"] == 1
     assert {m["seed"] for m in mb["members"]} == {0, 1, 2}
     assert all(m["pid"] == os.getpid() for m in _json(a / study.MANIFEST)["members"])  # local: in this process
-    # the three members run together, interleaved batch by batch (run_concurrent; on a GPU each on its own
-    # stream): each member's series is bitwise that of its run alone
-    c = tmp_path / "group"
-    assert main(_ens(c, "--members-per-gpu", "3")) == 0
-    for j in range(3):
-        Ea, ta, _ = _E(a / f"member_00{j}.h5")
-        Ec, tc, at_c = _E(c / f"member_00{j}.h5")
-        assert np.array_equal(Ea, Ec) and np.array_equal(ta, tc) and at_c["status"] == "complete", j
 
 
 def test_existing_cluster_by_scheduler_address(tmp_path):
@@ -224,7 +216,6 @@ def test_plot_study_draws_each_figure(tmp_path):
     (["--engine", "dask", "--workers", "0"], "--workers 0: must be an integer >= 1"),
     (["--engine", "local", "--scheduler", "tcp://head:8786"], "only with --engine dask"),
     (["--set", "run.lattice_noise=0.1"], "give it with --noise"),
-    (["--members-per-gpu", "0"], "--members-per-gpu 0: must be an integer from 1 to 64"),
 ])
 def test_bad_input_is_refused_before_anything_is_written(tmp_path, capsys, args, text):
     out = tmp_path / "st"

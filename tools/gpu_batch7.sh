@@ -4,8 +4,7 @@
 #     `git archive 1fee138 > .baseline.tar` and carried) on this very GPU, as the same-device baseline;
 #  2. the benchmark of this code: lattice, scrambled and reordered particle order, with the kernel profile,
 #     and N = 1600 for memory;
-#  3. tools/members_per_gpu.py: a 4-member N = 100 ensemble one after another vs together on their own streams;
-#  4. tools/gpu_batch6.sh (N = 100 through the first period: Adami vs ghost walls vs gradient-form ALE terms).
+#  3. tools/gpu_batch6.sh (N = 100 through the first period: Adami vs ghost walls vs gradient-form ALE terms).
 set -u
 export PYTHONUNBUFFERED=1
 BN=${BN:-50 100 200 400 800}
@@ -20,6 +19,4 @@ python3 tools/bench.py --device cuda:0 --N $BN --steps 30 --order lattice scramb
 python3 tools/bench.py --device cuda:0 --N 1600 --steps 10 --json "$OUT/bench1600.json" 2>&1 | grep -v '^{' \
   > "$OUT/bench1600.log"
 cat "$OUT/bench.log" "$OUT/bench1600.log"
-python3 tools/members_per_gpu.py --N 100 --members ${MPG:-4} --periods ${MPG_P:-0.3} > "$OUT/mpg.log" 2>&1
-grep -v "^warpsph study" "$OUT/mpg.log" | tail -6
 [ "${SKIP6:-0}" = 1 ] || P=${P:-1.0} WL=${WL:-150} bash tools/gpu_batch6.sh

@@ -43,8 +43,7 @@ def cmd_study_run(args):
         manifest, results = run_study(manifest, cases, out, engine=engine, scheduler=args.scheduler,
                                       workers=args.workers, device=args.device, max_steps=args.max_steps,
                                       wall_limit=args.wall_limit, retry_failed=args.retry_failed,
-                                      quiet=args.quiet, grid_points=args.grid_points, log=_log(args.quiet),
-                                      members_per_gpu=args.members_per_gpu)
+                                      quiet=args.quiet, grid_points=args.grid_points, log=_log(args.quiet))
     except KeyboardInterrupt:
         print(f"warpsph study: interrupted; the manifest is up to date, run the same command to resume:\n  {command}",
               file=sys.stderr)
@@ -113,9 +112,6 @@ def register(subparsers):
         q.add_argument("--workers", type=int, metavar="K",
                        help="local dask cluster: CPU worker processes (CPU-only), or at most K GPUs")
         q.add_argument("--device", help="auto (default) | cpu | cuda | cuda:K for the members")
-        q.add_argument("--members-per-gpu", type=int, default=1, dest="members_per_gpu", metavar="K",
-                       help="run K members together on one GPU, each on its own CUDA stream (small N leaves most "
-                            "of a GPU idle; results per member are unchanged; default 1)")
         q.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override a case key for every member (run.seed=K sets the base seed)")
         q.add_argument("--max-steps", type=int, dest="max_steps",

@@ -17,7 +17,7 @@ import numpy as np
 
 from warpsph.budget import derive_series
 
-__all__ = ["Simulation", "SimulationError", "choose_device", "checkpoint_path", "run_concurrent"]
+__all__ = ["Simulation", "SimulationError", "choose_device", "checkpoint_path"]
 
 
 class SimulationError(RuntimeError):
@@ -108,7 +108,7 @@ class Simulation:
     """
 
     def __init__(self, case, out="run.h5", device="auto", resume=False, quiet=False, capture=None,
-                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None, own_stream=False):
+                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None):
         import warp as wp
 
         wp.config.log_level = wp.LOG_WARNING
@@ -135,9 +135,6 @@ class Simulation:
         if capture is None:
             capture = self.device.startswith("cuda")
         self.capture = capture
-        # own_stream: this run's launches go to its own CUDA stream, so that several runs in one process
-        # (run_concurrent) execute at the same time on one GPU
-        self.stream = wp.Stream(self.device) if own_stream and self.device.startswith("cuda") else None
         # poll so that neither the ring buffer nor the snapshot slots can overflow between two polls
         # Δt never exceeds the acoustic bound, so a snapshot interval spans at least interval/Δt_c steps
         dt_c = case.numerics.cfl_c * self.model.params.h / case.properties.c0
@@ -268,30 +265,10 @@ class Simulation:
     def _handle_signal(self, signum, frame):
         self._stop_signal = signum
 
-    def _on_device(self):
-        """Device (and stream) scope of one segment of work; never held across a yield of run_steps."""
-        import contextlib
-
+    def run(self):
         import warp as wp
 
-        stack = contextlib.ExitStack()
-        stack.enter_context(wp.ScopedDevice(self.device))
-        if self.stream is not None:
-            stack.enter_context(wp.ScopedStream(self.stream))
-        return stack
-
-    def run(self):
-        """Run to the end (or to a stop condition); returns the summary dict (status, reason, steps, ...)."""
-        for _ in self.run_steps():
-            pass
-        return self.result
-
-    def run_steps(self, install_signals=True):
-        """The run as a generator: it yields "launched" after queuing a batch of `poll_every` steps on the device
-        and "polled" after reading that batch back (output written, health checked). run() drains it;
-        run_concurrent() interleaves several runs so that their batches execute together on one GPU."""
         c = self.case
-        self.result = None
         resume_counts = self._load_checkpoint() if self.resume else None
         if not self.resume and os.path.exists(checkpoint_path(self.out)):
             os.remove(checkpoint_path(self.out))
@@ -301,11 +278,9 @@ class Simulation:
         if self.rerun is not None:
             self.rerun.start(self.model, c)
         self.last_row = {}
-        old = {}
-        if install_signals:
-            old = {s: signal.signal(s, self._handle_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-            for s in old:  # restart interrupted system calls: HDF5 does not retry a write that fails with EINTR
-                signal.siginterrupt(s, False)
+        old = {s: signal.signal(s, self._handle_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        for s in old:  # restart interrupted system calls: HDF5 does not retry a write that fails with EINTR
+            signal.siginterrupt(s, False)
         status, reason = "failed", "unknown"
         prog = _Progress(self.t_end, self.period, self.quiet)
         steps_done = 0
@@ -315,57 +290,43 @@ class Simulation:
         ck_secs = c.output.checkpoint_every_seconds
         wall0 = time.time()
         try:
-            if self.capture:
-                with self._on_device():
+            with wp.ScopedDevice(self.device):
+                if self.capture:
                     self.solver.capture(self.state)
-            while True:
-                with self._on_device():
+                while True:
                     for _ in range(self.poll_every):
                         self.solver.step(self.state)
-                steps_done += self.poll_every
-                yield "launched"
-                with self._on_device():
+                    steps_done += self.poll_every
                     self._poll()
                     t = float(self.state.t.numpy()[0])
                     step = int(self.state.step.numpy()[0])
-                prog.update(t, steps_done, self.last_row.get("dt_bound", 0))
-                if t >= self.t_end * (1 - 1e-12):
-                    break
-                if self._stop_signal is not None:
-                    self.write_checkpoint()
-                    status, reason = "interrupted", f"signal {signal.Signals(self._stop_signal).name}; " \
-                                                    f"resume with --resume"
-                    break
-                if self.max_steps is not None and steps_done >= self.max_steps:
-                    self.write_checkpoint()
-                    status, reason = "interrupted", f"stopped after {steps_done} steps (max_steps)"
-                    break
-                if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
-                    self.write_checkpoint()
-                    status, reason = "interrupted", f"wall-time limit {self.wall_limit} s reached"
-                    break
-                if (ck_steps and step - self.last_ckpt_step >= ck_steps) or \
-                        (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs):
-                    self.write_checkpoint()
-                yield "polled"
-            if status == "failed" and reason == "unknown":
-                # final sample at t_end (the last row recorded was at the start of the last step)
-                with self._on_device():
+                    prog.update(t, steps_done, self.last_row.get("dt_bound", 0))
+                    if t >= self.t_end * (1 - 1e-12):
+                        break
+                    if self._stop_signal is not None:
+                        self.write_checkpoint()
+                        status, reason = "interrupted", f"signal {signal.Signals(self._stop_signal).name}; " \
+                                                        f"resume with --resume"
+                        break
+                    if self.max_steps is not None and steps_done >= self.max_steps:
+                        self.write_checkpoint()
+                        status, reason = "interrupted", f"stopped after {steps_done} steps (max_steps)"
+                        break
+                    if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
+                        self.write_checkpoint()
+                        status, reason = "interrupted", f"wall-time limit {self.wall_limit} s reached"
+                        break
+                    if (ck_steps and step - self.last_ckpt_step >= ck_steps) or \
+                            (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs):
+                        self.write_checkpoint()
+                if status == "failed" and reason == "unknown":
+                    # final sample at t_end (the last row recorded was at the start of the last step)
                     self.solver.evaluate(self.state)
                     self._poll()
-                self.write_checkpoint()
-                status, reason = "complete", ""
+                    self.write_checkpoint()
+                    status, reason = "complete", ""
         except SimulationError as e:
             status, reason = "failed", str(e)
-            raise
-        except GeneratorExit:  # the driver gave up on this run: keep it resumable (read the batch in flight first)
-            status, reason = "interrupted", "the driver stopped the run; resume with --resume"
-            try:
-                with self._on_device():
-                    self._poll()
-                self.write_checkpoint()
-            except Exception:  # noqa: BLE001 - the state is bad (e.g. NaN); the file keeps what was flushed
-                status, reason = "failed", "the driver stopped the run; no checkpoint could be written"
             raise
         except BaseException as e:  # noqa: BLE001 - record why, keep what is written, re-raise
             status, reason = "failed", f"{type(e).__name__}: {e}"
@@ -388,52 +349,7 @@ class Simulation:
         self.reason = reason
         counts = self.state.bound_counts.numpy()
         tot = max(1, int(counts[:4].sum()))
-        self.result = {"status": status, "reason": reason, "out": self.out, "steps": steps_done,
-                       "wall_s": time.time() - wall0,
-                       "dt_bound_fraction": {n: float(counts[k]) / tot for k, n in enumerate(["c", "v", "a", "delta"])},
-                       "wc_u_max": float(getattr(self, "wc_u", 0.0)), "wc_p_max": float(getattr(self, "wc_p", 0.0))}
-
-
-def run_concurrent(sims):
-    """Run several Simulations of one process together: on a GPU each has its own stream (own_stream=True), and
-    their batches of steps are queued side by side, so that small runs (which leave most of the GPU idle) share
-    it. Lock-step: every run queues a batch, the device is synchronised, every run reads its batch back. The
-    physics of each run is what it is alone (its launches keep their order on its stream): same results bit for
-    bit. Returns one entry per run: its summary dict, or the exception that stopped it.
-    SIGINT/SIGTERM checkpoint every run and stop them all."""
-    import warp as wp
-
-    out = [None] * len(sims)
-
-    def stop_all(signum, frame):
-        for s in sims:
-            s._stop_signal = signum
-
-    old = {s: signal.signal(s, stop_all) for s in (signal.SIGINT, signal.SIGTERM)}
-    for s in old:
-        signal.siginterrupt(s, False)
-    gens = {k: s.run_steps(install_signals=False) for k, s in enumerate(sims)}
-
-    def advance(k):
-        try:
-            next(gens[k])
-            return True
-        except StopIteration:
-            out[k] = sims[k].result
-        except Exception as e:  # noqa: BLE001 - the run's file records it; the others go on
-            out[k] = e
-        return False
-
-    try:
-        live = [k for k in gens if advance(k)]  # every run queues its first batch
-        while live:
-            for dev in {sims[k].device for k in live}:
-                wp.synchronize_device(dev)
-            polled = [k for k in live if advance(k)]  # read back (no new work is queued meanwhile)
-            live = [k for k in polled if advance(k)]  # queue the next batches
-    finally:
-        for g in gens.values():
-            g.close()
-        for s, h in old.items():
-            signal.signal(s, h)
-    return out
+        return {"status": status, "reason": reason, "out": self.out, "steps": steps_done,
+                "wall_s": time.time() - wall0,
+                "dt_bound_fraction": {n: float(counts[k]) / tot for k, n in enumerate(["c", "v", "a", "delta"])},
+                "wc_u_max": float(getattr(self, "wc_u", 0.0)), "wc_p_max": float(getattr(self, "wc_p", 0.0))}

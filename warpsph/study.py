@@ -362,50 +362,6 @@ def _worker_address():
         return None
 
 
-def _prepare_member(spec, own_stream=False):
-    """(out, sim): the member's result dict so far and its Simulation, or sim None when it is skipped."""
-    out = {"index": spec["index"], "host": socket.gethostname(), "pid": os.getpid(), "worker": _worker_address(),
-           "cuda_visible_devices": os.environ.get("CUDA_VISIBLE_DEVICES"), "skipped": False, "resumed": False,
-           "ran": False, "error": None, "reason": "", "steps": 0, "wall_s": 0.0, "device": None}
-    path = spec["path"]
-    from warpsph.config import case_from_dict
-    from warpsph.simulation import Simulation, checkpoint_path
-
-    case = case_from_dict(spec["case"])
-    state, info = member_file_state(path, spec["case"], case.run_end_time)
-    if state != "missing" and state != "unreadable" and info.get("case_matches") is False:
-        raise StudyError(f"{path} holds a run of a different case; move it away to rerun this member")
-    if state == "complete":
-        out.update(status="complete", skipped=True)
-        return out, None
-    if state == "failed" and not spec.get("retry_failed"):
-        out.update(status="failed", skipped=True, error=info["reason"] or "failed (see the run file)")
-        return out, None
-    resume = state in ("unfinished", "failed") and os.path.exists(checkpoint_path(path))
-    sim = Simulation(case, out=path, device=spec.get("device") or "auto", resume=resume,
-                     quiet=spec.get("quiet", True), max_steps=spec.get("max_steps"),
-                     wall_limit=spec.get("wall_limit"), own_stream=own_stream)
-    out.update(device=sim.device, resumed=resume, ran=True)
-    return out, sim
-
-
-def _finish_member(out, res, t0):
-    if isinstance(res, BaseException):
-        out.update(status="failed", error=f"{type(res).__name__}: {res}")
-    else:
-        out.update(status=res["status"], reason=res["reason"], steps=int(res["steps"]))
-        if res["status"] == "failed":
-            out["error"] = res["reason"]
-    out["wall_s"] = time.time() - t0
-    return out
-
-
-def _failed_member(spec, e, t0):
-    return {"index": spec["index"], "status": "failed", "error": f"{type(e).__name__}: {e}",
-            "traceback": traceback.format_exc(limit=3), "ran": True, "skipped": False, "resumed": False,
-            "wall_s": time.time() - t0}
-
-
 def run_member(spec):
     """Run (or skip, or resume) one member; the task shipped to Dask workers. Never raises for a failed run:
     returns a dict with ``index``, ``status`` (complete | interrupted | failed), ``error``, ``skipped``,
@@ -416,36 +372,40 @@ def run_member(spec):
     ``max_steps``, ``wall_limit``, ``retry_failed``, ``quiet``.
     """
     t0 = time.time()
+    out = {"index": spec["index"], "host": socket.gethostname(), "pid": os.getpid(), "worker": _worker_address(),
+           "cuda_visible_devices": os.environ.get("CUDA_VISIBLE_DEVICES"), "skipped": False, "resumed": False,
+           "ran": False, "error": None, "reason": "", "steps": 0, "wall_s": 0.0, "device": None}
+    path = spec["path"]
     try:
+        from warpsph.config import case_from_dict
+        from warpsph.simulation import Simulation, checkpoint_path
+
+        case = case_from_dict(spec["case"])
+        state, info = member_file_state(path, spec["case"], case.run_end_time)
+        if state != "missing" and state != "unreadable" and info.get("case_matches") is False:
+            raise StudyError(f"{path} holds a run of a different case; move it away to rerun this member")
+        if state == "complete":
+            out.update(status="complete", skipped=True)
+            return out
+        if state == "failed" and not spec.get("retry_failed"):
+            out.update(status="failed", skipped=True, error=info["reason"] or "failed (see the run file)")
+            return out
+        resume = state in ("unfinished", "failed") and os.path.exists(checkpoint_path(path))
         with _signals_for_this_thread():
-            out, sim = _prepare_member(spec)
-            if sim is None:
-                return out
-            return _finish_member(out, sim.run(), t0)
+            sim = Simulation(case, out=path, device=spec.get("device") or "auto", resume=resume,
+                             quiet=spec.get("quiet", True), max_steps=spec.get("max_steps"),
+                             wall_limit=spec.get("wall_limit"))
+            out.update(device=sim.device, resumed=resume, ran=True)
+            res = sim.run()
+        out.update(status=res["status"], reason=res["reason"], steps=int(res["steps"]))
+        if res["status"] == "failed":
+            out["error"] = res["reason"]
     except Exception as e:  # noqa: BLE001 - report the member's failure, let the others run
-        return _failed_member(spec, e, t0)
-
-
-def run_member_group(specs):
-    """Run several members together in this process (``--members-per-gpu``): on a GPU each gets its own CUDA
-    stream and their steps execute side by side (warpsph.simulation.run_concurrent); each member's results are
-    those of its run alone. Returns the list of run_member-style dicts."""
-    from warpsph.simulation import run_concurrent
-
-    t0 = time.time()
-    outs, sims, results = [], [], []
-    with _signals_for_this_thread():
-        for spec in specs:
-            try:
-                outs.append(_prepare_member(spec, own_stream=True))
-            except Exception as e:  # noqa: BLE001
-                outs.append((_failed_member(spec, e, t0), None))
-        live = [(o, s) for o, s in outs if s is not None]
-        ran = run_concurrent([s for _, s in live]) if live else []
-    res_of = {id(s): r for (_, s), r in zip(live, ran)}
-    for o, s in outs:
-        results.append(o if s is None else _finish_member(o, res_of[id(s)], t0))
-    return results
+        tb = traceback.format_exc(limit=3)
+        out.update(status="failed", error=f"{type(e).__name__}: {e}", traceback=tb)
+    finally:
+        out["wall_s"] = time.time() - t0
+    return out
 
 
 # ====================================================================================================== engines
@@ -505,21 +465,16 @@ def _local_cluster(n_workers, gpu_ids, quiet):
     return SpecCluster(workers=workers, scheduler=scheduler, silence_logs=common["silence_logs"])
 
 
-def _run_local(specs, on_result, log, members_per_gpu=1):
-    k = max(1, int(members_per_gpu or 1))
-    for g in range(0, len(specs), k):
-        group = specs[g:g + k]
-        results = [run_member(group[0])] if k == 1 else run_member_group(group)
-        stop = False
-        for res in results:
-            on_result(res)
-            stop |= res.get("status") == "interrupted" and str(res.get("reason", "")).startswith("signal")
-        if stop:
+def _run_local(specs, on_result, log):
+    for spec in specs:
+        res = run_member(spec)
+        on_result(res)
+        if res.get("status") == "interrupted" and str(res.get("reason", "")).startswith("signal"):
             log("warpsph study: interrupted by a signal; the remaining members are left for the next run")
             break
 
 
-def _run_dask(specs, on_result, log, scheduler=None, workers=None, device="auto", quiet=False, members_per_gpu=1):
+def _run_dask(specs, on_result, log, scheduler=None, workers=None, device="auto", quiet=False):
     _import_distributed()
     from distributed import Client, as_completed
 
@@ -568,22 +523,18 @@ def _run_dask(specs, on_result, log, scheduler=None, workers=None, device="auto"
     tag = uuid.uuid4().hex[:8]
     try:
         futs = {}
-        k = max(1, int(members_per_gpu or 1))
-        for g in range(0, len(specs), k):  # one task per member, or per group of k members sharing a GPU
-            group = [dict(spec, device=member_device, quiet=True) for spec in specs[g:g + k]]
-            fn, arg = (run_member, group[0]) if k == 1 else (run_member_group, group)
-            f = client.submit(fn, arg, key=f"warpsph-member-{group[0]['index']:05d}-{tag}", pure=False,
+        for spec in specs:
+            s = dict(spec, device=member_device, quiet=True)
+            f = client.submit(run_member, s, key=f"warpsph-member-{spec['index']:05d}-{tag}", pure=False,
                               resources=resources)
-            futs[f] = [spec["index"] for spec in group]
+            futs[f] = spec["index"]
         for f in as_completed(list(futs)):
             try:
                 res = f.result()
-                res = res if isinstance(res, list) else [res]
-            except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: the members are reported, the others go on
-                res = [{"index": i, "status": "failed", "error": f"{type(e).__name__}: {e}", "ran": True,
-                        "skipped": False, "resumed": False} for i in futs[f]]
-            for r in res:
-                on_result(r)
+            except Exception as e:  # noqa: BLE001 - e.g. KilledWorker: the member is reported, the others go on
+                res = {"index": futs[f], "status": "failed", "error": f"{type(e).__name__}: {e}", "ran": True,
+                       "skipped": False, "resumed": False}
+            on_result(res)
     finally:
         client.close()
         if cluster is not None:
@@ -632,16 +583,10 @@ def _study_status(members):
 
 
 def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None, device=None, max_steps=None,
-              wall_limit=None, retry_failed=False, quiet=False, grid_points=None, log=None, members_per_gpu=1):
+              wall_limit=None, retry_failed=False, quiet=False, grid_points=None, log=None):
     """Run the members of a planned study in directory ``out`` (created), skipping finished ones and resuming
-    unfinished ones; then aggregate. Returns ``(manifest, results)``.
-
-    members_per_gpu: run this many members together in one process, each on its own CUDA stream, so that
-    small members share a GPU (a Dask task then is such a group); per-member results are unchanged."""
+    unfinished ones; then aggregate. Returns ``(manifest, results)``."""
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
-    if isinstance(members_per_gpu, bool) or not isinstance(members_per_gpu, (int, np.integer)) or \
-            not 1 <= members_per_gpu <= 64:
-        raise StudyError(f"--members-per-gpu {members_per_gpu!r}: must be an integer from 1 to 64")
     validate_request(manifest["kind"], manifest["definition"]["N"], manifest["definition"]["realisations"],
                      manifest["definition"]["noise"], engine, workers, scheduler, max_steps, wall_limit,
                      grid_points)
@@ -713,10 +658,9 @@ def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None
         try:
             if todo:
                 if engine == "local":
-                    _run_local(todo, on_result, log, members_per_gpu=members_per_gpu)
+                    _run_local(todo, on_result, log)
                 else:
-                    _run_dask(todo, on_result, log, scheduler=scheduler, workers=workers, device=device, quiet=quiet,
-                              members_per_gpu=members_per_gpu)
+                    _run_dask(todo, on_result, log, scheduler=scheduler, workers=workers, device=device, quiet=quiet)
         finally:
             manifest["status"] = _study_status(manifest["members"])
             manifest["updated"] = _now()
