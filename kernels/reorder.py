@@ -2,8 +2,10 @@
 
 The neighbour loops gather x, u, ρ, p, V of every neighbour; after a few periods of sloshing the initial
 lattice order is scrambled and those loads scatter over the whole arrays. Sorting the fluid particles by a
-row-major cell key (cells of one support radius, the hash grid's) every `numerics.reorder_every` steps keeps
-the loads of a warp in a few cache lines. The permutation travels with the particles: `State.pid` holds the
+row-major key on bins of one lattice spacing Δr every `numerics.reorder_every` steps gives back the order of the
+initial lattice (rows of particles, each from left to right), which the benchmark measured as the fastest: sorting
+by the hash grid's cells of 4 Δr (4 × 4 particle blocks) was 1.2–1.4× slower at N ≥ 200, a scrambled order 2–6×
+slower (tools/bench.py --order, docs/performance.md). The permutation travels with the particles: `State.pid` holds the
 original index of the particle in each slot, so snapshots, checkpoints and diagnostics stay in particle order.
 The dummy particles never move and are never reordered.
 """
@@ -17,11 +19,11 @@ wp.set_module_options({"enable_backward": False})
 @wp.kernel
 def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, keys: wp.array(dtype=int),
               perm: wp.array(dtype=int)):
-    """keys[i] = row-major index of the cell of particle i (cells of side 2h from (−2h, −2h)); perm[i] = i."""
+    """keys[i] = row-major index of the Δr-bin of particle i (bins from (−Δr, −Δr), ncx per row); perm[i] = i."""
     i = wp.tid()
     xi = x[i]
-    cx = wp.clamp(int(wp.floor(xi[0] / prm.support)) + 1, 0, ncx - 1)
-    cy = wp.max(int(wp.floor(xi[1] / prm.support)) + 1, 0)
+    cx = wp.clamp(int(wp.floor(xi[0] / prm.dr)) + 1, 0, ncx - 1)
+    cy = wp.max(int(wp.floor(xi[1] / prm.dr)) + 1, 0)
     keys[i] = cy * ncx + cx
     perm[i] = i
 

@@ -43,10 +43,11 @@ def _series(path):
 def test_resume_is_bitwise_identical(tmp_path):
     a = tmp_path / "a.h5"
     b = tmp_path / "b.h5"
-    ro = ["--set", "numerics.reorder_every=7"]  # reorder on both sides of the checkpoint (step 100 = 14·7 + 2)
-    assert main(_small(["--periods", "0.3", "--out", str(a)] + ro)) == 0
-    # b: stop after 100 steps (checkpoint), then resume to the same end
-    assert main(_small(["--periods", "0.3", "--out", str(b), "--max-steps", "100"] + ro)) == 0
+    # reorder on both sides of the checkpoint (step 300 = 42·7 + 6); the roof impact (~0.5 T) mixes the order
+    ro = ["--set", "numerics.reorder_every=7"]
+    assert main(_small(["--periods", "0.6", "--out", str(a)] + ro)) == 0
+    # b: stop after 300 steps (checkpoint), then resume to the same end
+    assert main(_small(["--periods", "0.6", "--out", str(b), "--max-steps", "300"] + ro)) == 0
     _, _, attrs = _series(b)
     assert attrs["status"] == "interrupted"
     assert main(["run", "--resume", str(b), "--quiet"]) == 0

@@ -45,14 +45,22 @@ def test_captured_step_is_bitwise_eager(heave_case):
 
 
 def test_reordering_by_cell_changes_the_order_only(heave_case):
-    """Sorting the fluid particles by cell (kernels/reorder.py) permutes slots, carries mass and particle id with
-    them, and leaves the physics unchanged up to float32 round-off of the reordered neighbour sums."""
+    """Sorting the fluid particles by Δr-bins (kernels/reorder.py) permutes slots, carries mass and particle id
+    with them, and leaves the physics unchanged up to round-off of the reordered sums: a run started from a
+    scrambled slot order and reordered every 5 steps equals the plain run, compared in particle order."""
     out = {}
     for every in (0, 5):
         case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.reorder_every": every,
                              "numerics.shifting": False})  # shifting amplifies round-off the most; keep it simple
         m = build_model(case, "cpu")
         st = State(m)
+        nf = m.n_fluid
+        if every:  # scramble the slots (the order after much mixing); the physics does not see slot order
+            perm = np.random.default_rng(3).permutation(nf)
+            for k in ("x", "u", "rho", "mass", "pid"):
+                a = getattr(st, k).numpy()
+                a[:nf] = a[perm]
+                getattr(st, k).assign(a)
         sol = SolverDeltaLES(m, ring_capacity=1000)
         for _ in range(41):
             sol.step(st)
@@ -61,20 +69,21 @@ def test_reordering_by_cell_changes_the_order_only(heave_case):
     nf = m.n_fluid
     pid = st.pid.numpy()
     assert sorted(pid[:nf]) == list(range(nf)) and np.array_equal(pid[nf:], np.arange(nf, m.n_total))
-    assert not np.array_equal(pid[:nf], np.arange(nf))
     assert np.array_equal(st.mass.numpy(), m.mass.numpy()[pid])  # each mass went with its particle
-    # the slots are in cell order as of the last reordering (step 40): row-major cell keys never decrease
-    sup = m.params.support
-    x40 = st.x.numpy()[:nf]  # one step later: a particle moves ≪ one cell, so keys stay nearly sorted
-    keys = (np.floor(x40[:, 1] / sup) + 1) * 1000 + np.floor(x40[:, 0] / sup)
+    # the slots are in bin order as of the last reordering (step 40): row-major Δr-bin keys never decrease
+    dr = m.params.dr
+    x41 = st.x.numpy()[:nf]  # one step later: a particle moves ≪ Δr, so the keys stay nearly sorted
+    keys = (np.floor(x41[:, 1] / dr) + 1) * 100000 + np.floor(x41[:, 0] / dr)
     assert np.mean(np.diff(keys) >= 0) > 0.95
-    # same physics: positions in model order and the energy series agree to round-off (measured 2026-12-12 after
-    # 41 steps: positions identical, energies within 2e-18 ΔE; the bounds allow float32 round-off to grow)
+    # same physics: positions in particle order and the energy series agree to float32 round-off of the
+    # neighbour sums in another order (the steps before the first reordering run scrambled); measured 2026-12-12:
+    # positions within 4e-8 m, E_K 2e-9, E_C 7e-8, E_diss 4e-8 ΔE; the bounds are ~50× that (a mass left behind by
+    # the permutation changes E_P and E_C by ~1e-2 ΔE)
     f0, f5 = out[0][1].fields(out[0][0]), sol.fields(st)
-    assert np.abs(f0["x"] - f5["x"]).max() < 1e-6 * case.tank.L
     ser0 = out[0][3]
-    for k in ("E_K", "E_C", "E_diss"):
-        assert np.abs(ser0[k] - ser[k]).max() < 1e-12 * case.dE, k
+    assert np.abs(f0["x"] - f5["x"]).max() < 2e-6
+    for k in ("E_K", "E_P", "E_C", "E_diss"):
+        assert np.abs(ser0[k] - ser[k]).max() < 5e-6 * case.dE, k
 
 
 def test_les_sph_budget_closes(heave_case):

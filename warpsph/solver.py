@@ -136,7 +136,7 @@ class SolverDeltaLES:
             self.sort_keys, self.sort_perm = z(2 * nf, int), z(2 * nf, int)
             self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid = (z(nf, wp.vec2), z(nf, wp.vec2), z(nf, float),
                                                                            z(nf, float), z(nf, int))
-            self.ncx = int(math.ceil(L / cell)) + 3
+            self.ncx = int(math.ceil(L / self.prm.dr)) + 3  # Δr bins per row (kernels/reorder.py)
         self.graph_reorder = None
 
     # ------------------------------------------------------------------ right-hand side of one stage
