@@ -188,6 +188,9 @@ class Simulation:
         saved["run"].pop("t_end", None), mine["run"].pop("t_end", None)
         from warpsph.config import SCHEMA
 
+        legacy = saved.get("numerics", {}).get("ale_terms")
+        if isinstance(legacy, bool):  # before session 2, ale_terms was a switch: false = "none", true = "pair"
+            saved["numerics"]["ale_terms"] = "pair" if legacy else "none"
         for sec, keys in SCHEMA.items():  # keys added to the format after the checkpoint, at their defaults
             for k, spec in keys.items():
                 if sec in saved and sec in mine and k not in saved[sec] and mine[sec].get(k) == spec.default:
