@@ -1,5 +1,6 @@
 """Short physics runs on the CPU against analytic values (issue 2): hydrostatics at rest and under a constant
-20 g tank acceleration, and the violent heave at N = 25 up to the first roof impact."""
+20 g tank acceleration, the violent heave at N = 25 up to the first roof impact, and whether the heave's fluid
+stays a fluid over 4 T at N = 12 (with and without particle shifting; docs/walls.md, session 3)."""
 import numpy as np
 import pytest
 
@@ -149,3 +150,43 @@ def test_energy_budget_closes_on_violent_heave(heave_run):
     assert np.abs(ser["E_diss"] - ser["E_diss_28"] - (ser["E_diss"] - ser["E_diss_28"])[0]).max() < 1e-3 * dE
     # something was dissipated by the impacts, and it is a sizeable fraction of ΔE
     assert ser["E_diss"][-1] < -0.05 * dE
+
+
+def _coherence_run(heave_case, shifting):
+    """Heave at N = 12 over 4 T (about 80 s on one CPU core): the covered fraction of the tank at the end (4Δr
+    cells holding a particle; 0.5 = H/D for the fluid at rest), the wall work E_B, the closure and the mean
+    dissipation rate over 1–4 T (after the first roof and bottom impacts) in ΔP."""
+    case = heave_case(**{"numerics.N": 12, "run.periods": 4.0, "numerics.shifting": shifting})
+    m, st, sol, ser = _run(case, "cpu", case.run_end_time)
+    L, D, dr, T = case.tank.L, case.tank.D, case.dr, case.motion.period
+    x = st.x.numpy()[: m.n_fluid]
+    c = 4 * dr
+    H, _, _ = np.histogram2d(x[:, 0], x[:, 1], bins=[int(L / c), int(D / c)], range=[[0, L], [0, D]])
+    i1 = np.searchsorted(ser["t"], 1.0 * T)
+    rate = (ser["E_diss"][-1] - ser["E_diss"][i1]) / (ser["t"][-1] - ser["t"][i1]) / case.dP
+    return float(np.mean(H > 0)), ser["E_B"][-1] / case.dE, np.abs(ser["eps"]).max() / case.dE, rate
+
+
+@pytest.mark.slow
+def test_heave_without_shifting_stays_a_fluid_and_dissipates_steadily(heave_case):
+    """docs/walls.md, session 3: without particle shifting the fragmented fluid stays a fluid over 4 T — it never
+    covers the tank (measured 2026-12-12: 0.68 at 4 T, ≤ 0.75 throughout), the fixed walls take energy out (E_B
+    −0.93 ΔE) and the dissipation goes on at a steady rate (−2.64 ΔP over 1–4 T), between zero and the 1D
+    inelastic model's −4.57 ΔP, which loses all the relative kinetic energy at every impact (the upper bound)."""
+    covered, e_b, eps, rate = _coherence_run(heave_case, shifting=False)
+    assert covered < 0.85
+    assert e_b < 0.0
+    assert eps < 1e-3
+    assert -4.6 < rate < -1.5
+
+
+@pytest.mark.slow
+def test_heave_with_shifting_stays_a_fluid(heave_case):
+    """The same with the scheme's particle shifting. The budget must close (a hard failure otherwise); the fluid
+    staying a fluid is the open defect of issue 2 (docs/walls.md, session 3: the fragmented fluid spreads into a
+    particle gas that fills the tank by ~3.5 T; measured 2026-12-12: covered 1.00, E_B +2.6 ΔE at 4 T), reported
+    as an expected failure until the shifting is fixed, then this test passes."""
+    covered, e_b, eps, rate = _coherence_run(heave_case, shifting=True)
+    assert eps < 1e-3
+    if covered >= 0.85 or e_b >= 0.0:
+        pytest.xfail(f"issue 2 open: covered fraction {covered:.2f} (< 0.85 wanted), E_B {e_b:+.2f} ΔE (< 0 wanted)")
