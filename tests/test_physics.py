@@ -4,6 +4,7 @@ stays a fluid over 4 T at N = 12 (with and without particle shifting; docs/walls
 import numpy as np
 import pytest
 
+from warpsph.analysis import covered_fraction
 from warpsph.budget import derive_series
 from warpsph.config import load_case
 from warpsph.model import build_model
@@ -159,12 +160,10 @@ def _coherence_run(heave_case, shifting):
     case = heave_case(**{"numerics.N": 12, "run.periods": 4.0, "numerics.shifting": shifting})
     m, st, sol, ser = _run(case, "cpu", case.run_end_time)
     L, D, dr, T = case.tank.L, case.tank.D, case.dr, case.motion.period
-    x = st.x.numpy()[: m.n_fluid]
-    c = 4 * dr
-    H, _, _ = np.histogram2d(x[:, 0], x[:, 1], bins=[int(L / c), int(D / c)], range=[[0, L], [0, D]])
+    covered = covered_fraction(st.x.numpy()[: m.n_fluid], L, D, dr)
     i1 = np.searchsorted(ser["t"], 1.0 * T)
     rate = (ser["E_diss"][-1] - ser["E_diss"][i1]) / (ser["t"][-1] - ser["t"][i1]) / case.dP
-    return float(np.mean(H > 0)), ser["E_B"][-1] / case.dE, np.abs(ser["eps"]).max() / case.dE, rate
+    return covered, ser["E_B"][-1] / case.dE, np.abs(ser["eps"]).max() / case.dE, rate
 
 
 @pytest.mark.slow

@@ -56,11 +56,7 @@ def test_reordering_by_cell_changes_the_order_only(heave_case):
         st = State(m)
         nf = m.n_fluid
         if every:  # scramble the slots (the order after much mixing); the physics does not see slot order
-            perm = np.random.default_rng(3).permutation(nf)
-            for k in ("x", "u", "rho", "mass", "pid"):
-                a = getattr(st, k).numpy()
-                a[:nf] = a[perm]
-                getattr(st, k).assign(a)
+            st.permute_fluid(np.random.default_rng(3).permutation(nf))
         sol = SolverDeltaLES(m, ring_capacity=1000)
         for _ in range(41):
             sol.step(st)

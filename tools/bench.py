@@ -35,15 +35,6 @@ from warpsph.state import State  # noqa: E402
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
 
 
-def scramble(st, nf, seed=1):
-    """Randomly permute the fluid slots of a state (x, u, ρ, mass, pid together): the physics is unchanged."""
-    perm = np.random.default_rng(seed).permutation(nf)
-    for k in ("x", "u", "rho", "mass", "pid"):
-        a = getattr(st, k).numpy()
-        a[:nf] = a[perm]
-        getattr(st, k).assign(a)
-
-
 def kernel_profile(sol, st, device):
     """Device time per kernel name over one eager step (ms), largest first; CUDA only."""
     if not device.startswith("cuda"):
@@ -64,7 +55,7 @@ def bench_one(N, device, steps, capture, order):
         m = build_model(case, device)
         st = State(m)
         if order != "lattice":
-            scramble(st, m.n_fluid)
+            st.permute_fluid(np.random.default_rng(1).permutation(m.n_fluid))  # the order after mixing
         sol = SolverDeltaLES(m, ring_capacity=max(4096, steps + 10))
         every = sol.reorder_every
         sol.reorder_every = 0  # reorder explicitly below, so that the timed steps are all plain steps

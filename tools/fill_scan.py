@@ -6,12 +6,14 @@ the filling ratio H/D), E_diss, E_B, E_C in ΔE, the smallest pressure and the l
 fluid that turns into a particle gas filling the tank shows covered → 1.00 with p_min > 0 and E_C, E_B growing.
 Make the run with snapshots, e.g. `warpsph run heave_tank --N 25 --periods 4 --set output.snapshot_every=0.5`.
 """
+import os
 import sys
 
 import numpy as np
 
-sys.path.insert(0, __file__.rsplit("/", 2)[0])
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
+from warpsph.analysis import covered_fraction  # noqa: E402
 from warpsph.io_hdf5 import open_run  # noqa: E402
 
 
@@ -23,12 +25,9 @@ def scan(path):
         print(f"{path}: {a['status']}, N = {a['N']}, to t/T = {t[-1] / T:.3f}")
         print("| t/T | covered | E_diss/ΔE | E_B/ΔE | E_C/ΔE | p_min (Pa) | u_max (m/s) |")
         print("|---|---|---|---|---|---|---|")
-        c = 4 * dr
         for k in range(len(fr["t"])):
-            X = fr["x"][k]
-            H, _, _ = np.histogram2d(X[:, 0], X[:, 1], bins=[int(L / c), int(D / c)], range=[[0, L], [0, D]])
             j = min(np.searchsorted(t, fr["t"][k]), len(t) - 1)
-            print(f"| {fr['t'][k] / T:.2f} | {np.mean(H > 0):.2f} | {s['E_diss'][j] / dE:+.3f} | {s['E_B'][j] / dE:+.3f} | "
+            print(f"| {fr['t'][k] / T:.2f} | {covered_fraction(fr['x'][k], L, D, dr):.2f} | {s['E_diss'][j] / dE:+.3f} | {s['E_B'][j] / dE:+.3f} | "
                   f"{s['E_C'][j] / dE:+.3f} | {s['p_min'][j]:.0f} | {s['u_max'][j]:.1f} |")
 
 

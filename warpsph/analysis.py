@@ -533,6 +533,15 @@ def energy_split(t, comps: Mapping[str, Sequence[float]], t_at: float) -> Dict[s
     return {"t": t_at, "values": values, "total": total, "fractions": fr}
 
 
+def covered_fraction(x, L, D, dr) -> float:
+    """Fraction of the tank [0, L] × [0, D] whose 4Δr cells hold at least one of the particles `x` (n, 2): H/D for
+    the fluid at rest, 1 when the particles are spread over the whole tank (docs/walls.md, session 3)."""
+    c = 4.0 * dr
+    x = np.asarray(x, dtype=np.float64)
+    H, _, _ = np.histogram2d(x[:, 0], x[:, 1], bins=[int(L / c), int(D / c)], range=[[0, L], [0, D]])
+    return float(np.mean(H > 0))
+
+
 def turbulence_scales(k, eps, nu, L, H, dr) -> Dict[str, float]:
     """Turbulent length scales of paper Sec. VII.D, eqs. (43)–(45).
 

@@ -235,8 +235,9 @@ class Simulation:
         if np.any(bad > 0) or not np.all(np.isfinite(rows["E_K"])):
             k = int(np.argmax(bad > 0)) if np.any(bad > 0) else int(np.argmax(~np.isfinite(rows["E_K"])))
             t = rows["t"][k]
-            x = self.state.in_model_order(self.state.x.numpy(), self.model.n_fluid)  # particle indices of the model
-            u = self.state.in_model_order(self.state.u.numpy(), self.model.n_fluid)
+            pid = self.state.pid.numpy()  # report particle indices of the model, whatever the slot order
+            x = self.state.in_model_order(self.state.x.numpy(), self.model.n_fluid, pid)
+            u = self.state.in_model_order(self.state.u.numpy(), self.model.n_fluid, pid)
             nan = ~np.all(np.isfinite(x), axis=1) | ~np.all(np.isfinite(u), axis=1)
             tol = self.model.params.wall_tol  # the first dummy layer, Δr/2 beyond the wall
             out = (x[:, 0] < -tol) | (x[:, 0] > c.tank.L + tol) | (x[:, 1] < -tol) | (x[:, 1] > c.tank.D + tol)

@@ -46,7 +46,6 @@ class _Reducer:
             src, m = dst, pad(blocks)
         self.last = src
         self.ncol = ncol
-        self.n = n
 
     def __call__(self, out, row):
         for src, dst, blocks in self.levels:
@@ -131,7 +130,7 @@ class SolverDeltaLES:
         self.graph = None
         self._graph_state = None
         # reordering by cell (kernels/reorder.py): sort buffers (radix sort needs 2 n) and gather targets
-        self.reorder_every = int(getattr(case.numerics, "reorder_every", 0))
+        self.reorder_every = int(case.numerics.reorder_every)
         if self.reorder_every:
             self.sort_keys, self.sort_perm = z(2 * nf, int), z(2 * nf, int)
             self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid = (z(nf, wp.vec2), z(nf, wp.vec2), z(nf, float),
@@ -303,7 +302,8 @@ class SolverDeltaLES:
         """Current per-particle diagnostics of the last evaluated stage (host copies in model order, for tests
         and tools)."""
         nf = self.model.n_fluid
-        o = lambda a: state.in_model_order(a, nf)  # noqa: E731
+        pid = state.pid.numpy()
+        o = lambda a: state.in_model_order(a, nf, pid)  # noqa: E731
         return {
             "x": o(state.x.numpy()), "u": o(state.u.numpy()), "rho": o(state.rho.numpy()),
             "p": o(self.p.numpy()), "lam": o(self.lam.numpy()), "normal": o(self.normal.numpy()),

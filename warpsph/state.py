@@ -23,6 +23,7 @@ class State:
     def __init__(self, model, device=None):
         device = device or model.device
         n = model.n_total
+        self.model = model
         self.device = device
         x0 = model.x0.astype(np.float32)
         self.x = wp.array(x0, dtype=wp.vec2, device=device)
@@ -45,21 +46,32 @@ class State:
         self.host_step = None
         for k in self.FIELDS + self.CLOCK:
             arr = getattr(self, k)
-            if k in ("mass", "pid") and k not in data:
-                continue  # checkpoint written before reordering existed: particles in model order
-            src = np.asarray(data[k])
+            if k in ("mass", "pid") and k not in data:  # checkpoint written before reordering: model order
+                src = self.model.mass.numpy() if k == "mass" else np.arange(self.model.n_total, dtype=np.int32)
+            else:
+                src = np.asarray(data[k])
             if src.shape != arr.numpy().shape:
                 raise ValueError(f"state field {k!r}: shape {src.shape} does not match the model {arr.shape}")
             arr.assign(wp.array(src, dtype=arr.dtype, device=self.device))
 
-    def in_model_order(self, values, n=None):
-        """Host copy of per-slot `values` (first n slots, default all fluid+dummy) rearranged into model order."""
-        pid = self.pid.numpy()
+    def in_model_order(self, values, n=None, pid=None):
+        """Host copy of per-slot `values` (first n slots, default all fluid+dummy) rearranged into model order.
+        pid: a host copy of ``self.pid`` when several arrays are rearranged at once (one device read)."""
+        pid = self.pid.numpy() if pid is None else pid
         v = np.asarray(values)
         n = v.shape[0] if n is None else n
         out = np.empty_like(v[:n])
         out[pid[:n]] = v[:n]
         return out
+
+    def permute_fluid(self, perm):
+        """Host-side: slot i of the fluid takes the particle in slot perm[i] (x, u, ρ, mass, pid together); the
+        physics does not depend on the slot order (benchmarks and tests of kernels/reorder.py)."""
+        nf = self.model.n_fluid
+        for k in ("x", "u", "rho", "mass", "pid"):
+            a = getattr(self, k).numpy()
+            a[:nf] = a[perm]
+            getattr(self, k).assign(a)
 
     def assign(self, other: "State"):
         self.host_step = other.host_step
