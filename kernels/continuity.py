@@ -3,7 +3,14 @@
 δ-LES-SPH, paper eq. (33a) with the LES δ-term (34):
     dρ_i/dt = C_i^u + C_i^δu + D_i
     C_i^u   = −ρ_i Σ_j u_ji·∇_i W_ij V_j                                   (u_j = 0 for wall dummies)
-    C_i^δu  = −ρ_i Σ_j δu_ji·∇_i W_ij V_j + Σ_j (ρ_j δu_j + ρ_i δu_i)·∇_i W_ij V_j     (ALE, δu_w = 0)
+    C_i^δu  = −ρ_i Σ_j δu_ji·∇_i W_ij V_j                                  (numerics.ale_terms = "transport", default)
+            = −ρ_i Σ_j δu_ji·∇_i W_ij V_j + Σ_j (ρ_j δu_j + ρ_i δu_i)·∇_i W_ij V_j     ("pair": (33a) as printed)
+            = δu_i·⟨∇ρ⟩_i^L ("gradient"),  0 ("none");  δu_w = 0 at dummies
+    The default drops the flux div(ρδu) of (33a): with fixed particle masses the density must follow the particles'
+    own motion u + δu for ρ_i V_i = m_i to keep describing the area they cover. Without it ("none") the shifting
+    creates fluid volume wherever div δu > 0 (unflagged surfaces, voids) and over a few periods of the heave the
+    fluid becomes a "particle gas" filling the tank; the printed pair form drifts the other way (the particles
+    crowd at ρ ≈ ρ0) and the runs fail (docs/walls.md, session 4).
     D_i     = Σ_j δ_ij ψ_ji·∇_i W_ij V_j,  over fluid neighbours only (no diffusive flux through the wall, spec §3.1)
     ψ_ji    = 2[(ρ_j − ρ_i) − ½(⟨∇ρ⟩_i^L + ⟨∇ρ⟩_j^L)·r_ji] r_ji/|r_ji|²,   δ_ij = 2ν_i^δ ν_j^δ/(ν_i^δ + ν_j^δ)
 les-sph (Monaghan 1994, spec §8):  dρ_i/dt = Σ_j m_j u_ij·∇_i W_ij  (m_w = ρ_w V_w), the form that pairs with the

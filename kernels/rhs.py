@@ -14,7 +14,7 @@ from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan
                        viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
-from .sph import ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps, wendland_grad
+from .sph import ALE_TRANSPORT, ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps, wendland_grad
 
 wp.set_module_options({"enable_backward": False})
 
@@ -95,7 +95,9 @@ def fluid_rhs(
     ndi = nu_delta[i]
     taui = tau[i]
     nu = prm.mu / prm.rho0
-    ale_on = prm.ale_terms == ALE_PAIR and (prm.ale_free_surface != 0 or fs[i] == 0)
+    ale_here = prm.ale_free_surface != 0 or fs[i] == 0
+    ale_on = prm.ale_terms == ALE_PAIR and ale_here
+    ale_t = prm.ale_terms == ALE_TRANSPORT
 
     cu_f = float(0.0)
     cu_b = float(0.0)
@@ -138,6 +140,10 @@ def fluid_rhs(
             mp = pressure_delta(pi, pj, G, vj)
             if not fluid and prm.wall_tension == 0:
                 mp = -wp.max(pi + pj, 0.0) * vj * G  # walls push, never pull (docs/walls.md)
+            if ale_t:
+                # transport: ρ_i follows particles that move with u + δu (masses are fixed, so ρ_i V_i = m_i
+                # must keep describing the area they cover; docs/walls.md, session 4)
+                cds += continuity_velocity(rhoi, dsj - dsi, G, vj)
             if ale_on:
                 cds += continuity_shift(rhoi, rhoj, dsi, dsj, G, vj)
                 mds += ale_shift(rhoi, rhoj, ui, uj, dsi, dsj, G, vj)

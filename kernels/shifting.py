@@ -1,7 +1,7 @@
 """Particle shifting velocity, paper eq. (37), with the free-surface treatment of spec §2.7 item 5.
 
     δu_i* = −Ma l c0 Σ_j [1 + R (W_ij/W(Δr))^n] ∇_i W_ij V_j      (raw sum from the gradients pass)
-    λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0
+    λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
     then the cap  |δu_i| ≤ max_{j∈F} |u_ij| / 2                       (projection first, then cap: spec §2.6)
 Dummy particles have δu = 0; les-sph has no shifting.
@@ -26,16 +26,30 @@ def clip_into_walls(prm: SPHParams, xi: wp.vec2, d: wp.vec2, c: float):
 
 
 @wp.kernel
-def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), lam: wp.array(dtype=float), normal: wp.array(dtype=wp.vec2),
-                      fs: wp.array(dtype=int), shift_sum: wp.array(dtype=wp.vec2), uij_max: wp.array(dtype=float),
-                      n_neigh: wp.array(dtype=int), du_out: wp.array(dtype=wp.vec2)):
+def freeze_shift_mask(prm: SPHParams, lam: wp.array(dtype=float), fs: wp.array(dtype=int), n_neigh: wp.array(dtype=int),
+                      mask_out: wp.array(dtype=int)):
+    """1 where the particle is not shifted: λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full
+    support. Decided at the first RK stage with the free-surface flags and frozen for the step, like them: a
+    threshold crossed between stages would switch δu on or off inside the step, and the RK4 quadrature of the
+    shifting power is then only first-order accurate there (the closure ε grows with it; docs/walls.md)."""
+    i = wp.tid()
+    full = 3.14159265 * prm.support * prm.support / (prm.dr * prm.dr)
+    off = int(0)
+    if lam[i] < prm.lambda_noshift or (fs[i] == 1 and float(n_neigh[i]) < full / 3.0):
+        off = 1
+    mask_out[i] = off
+
+
+@wp.kernel
+def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.array(dtype=wp.vec2),
+                      fs: wp.array(dtype=int), off: wp.array(dtype=int), shift_sum: wp.array(dtype=wp.vec2),
+                      uij_max: wp.array(dtype=float), du_out: wp.array(dtype=wp.vec2)):
     i = wp.tid()
     d = wp.vec2(0.0, 0.0)
     if prm.shifting != 0 and prm.scheme != SCHEME_LES_SPH:
         d = -prm.shift_coef * shift_sum[i]
-        full = 3.14159265 * prm.support * prm.support / (prm.dr * prm.dr)
         f = fs[i]
-        if lam[i] < prm.lambda_noshift or (f == 1 and float(n_neigh[i]) < full / 3.0):
+        if off[i] != 0:
             d = wp.vec2(0.0, 0.0)
         elif f != 0:
             n = normal[i]

@@ -14,6 +14,7 @@ SCHEME_LES_SPH = wp.constant(1)
 ALE_NONE = wp.constant(0)
 ALE_PAIR = wp.constant(1)  # the pair sums as printed in (33)
 ALE_GRADIENT = wp.constant(2)  # their continuum value δu·∇ρ, ρ(δu·∇)u + u(δu·∇ρ) from the renormalised gradients
+ALE_TRANSPORT = wp.constant(3)  # continuity follows the particles, −ρ_i Σ_j δu_ji·∇W V_j; momentum without ALE terms
 
 
 @wp.struct

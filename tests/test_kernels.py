@@ -125,6 +125,46 @@ def test_pairwise_momentum_conservation(device, heave_case):
     assert np.all(np.abs(ma.sum(0)) <= 1e-6 * np.abs(ma).sum())
 
 
+def test_transport_continuity_follows_the_shifted_particles(device, heave_case):
+    """numerics.ale_terms = "transport" (docs/walls.md, session 4): continuity gains C_i^δu = −ρ_i Σ_j δu_ji·∇_i W_ij V_j
+    (the SPH divergence of the particles' own shifting velocity, so that ρ_i follows particles that move with
+    u + δu). Checked against a host evaluation with the solver's δu on a disordered block far from the walls: the
+    difference of dρ/dt between "transport" and "none" equals the host sum to 1e-4 of its largest value, and is
+    not zero (the shifting is active). The momentum is the same in both modes."""
+    kw = {"numerics.N": 32, "fluid.rectangles": [[0.03, 0.015, 0.07, 0.04]]}  # U_max = √(2gH) sets δu
+    rng = np.random.default_rng(5)
+    out = {}
+    for mode in ("none", "transport"):
+        case = _block_case(heave_case, **kw, **{"numerics.ale_terms": mode})
+        m = build_model(case, device)
+        st = State(m)
+        nf = m.n_fluid
+        if mode == "none":
+            x = st.x.numpy()
+            x[:nf] += rng.uniform(-0.1, 0.1, (nf, 2)) * case.dr  # disorder: Σ_j ∇W V_j ≠ 0, so δu ≠ 0
+            u = np.zeros((m.n_total, 2), np.float32)
+            u[:nf] = rng.normal(0, 0.2, (nf, 2))  # the cap max|u_ij|/2 opens
+        st.x.assign(x)
+        st.u.assign(u)
+        sol = SolverDeltaLES(m)
+        sol.evaluate(st)
+        out[mode] = sol.fields(st)
+    f = out["transport"]
+    assert np.array_equal(out["none"]["ds"], f["ds"]) and np.array_equal(out["none"]["dudt"], f["dudt"])
+    x, ds, rho = f["x"].astype(np.float64), f["ds"].astype(np.float64), f["rho"].astype(np.float64)
+    assert x[:, 0].min() > m.params.support and x[:, 1].min() > m.params.support  # no dummy takes part
+    vol = m.mass.numpy()[:nf].astype(np.float64) / rho
+    h = case.h
+    alpha = 7.0 / (4.0 * math.pi * h * h)
+    rij = x[:, None, :] - x[None, :, :]
+    q = np.linalg.norm(rij, axis=2) / h
+    G = np.where(q[..., None] < 2.0, rij * (-5.0 * alpha / h**2) * np.clip(1.0 - 0.5 * q, 0.0, None)[..., None] ** 3, 0.0)
+    ref = -rho * np.einsum("ijk,ijk->i", ds[None, :, :] - ds[:, None, :], G * vol[None, :, None])
+    diff = f["drhodt"].astype(np.float64) - out["none"]["drhodt"].astype(np.float64)
+    assert np.abs(ref).max() > 0.0
+    assert np.abs(diff - ref).max() <= 1e-4 * np.abs(ref).max()
+
+
 def test_free_surface_flags_at_rest(device, heave_case):
     case = _block_case(heave_case)
     m = build_model(case, device)

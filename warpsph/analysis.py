@@ -542,6 +542,29 @@ def covered_fraction(x, L, D, dr) -> float:
     return float(np.mean(H > 0))
 
 
+def kernel_fill(x, L, D, h, area, chunk=512) -> float:
+    """Median over the particles `x` (n, 2) at least 2h from every wall of the kernel sum Σ_j W_ij a (Wendland C2,
+    support 2h; fluid neighbours only, hence the wall margin), where a = the fluid area per particle at rest
+    (L H / n_fluid). About 1 for a coherent fluid (the particles tile the area their masses and densities describe,
+    to the density change ρ/ρ0 − 1 of a few per cent); 0.5 for the "particle gas" that fills the tank at half the
+    number density (docs/walls.md, sessions 3–4). NaN when no particle is that far from the walls."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.argsort(x[:, 0], kind="stable")]  # sorted by x: a chunk's neighbours are a contiguous slice
+    far = (x[:, 0] > 2 * h) & (x[:, 0] < L - 2 * h) & (x[:, 1] > 2 * h) & (x[:, 1] < D - 2 * h)
+    xi = x[far]
+    if len(xi) == 0:
+        return float("nan")
+    alpha = 7.0 / (4.0 * np.pi * h * h)
+    out = np.empty(len(xi))
+    for k in range(0, len(xi), chunk):
+        c = xi[k:k + chunk]
+        lo, hi = np.searchsorted(x[:, 0], [c[0, 0] - 2 * h, c[-1, 0] + 2 * h])
+        q = np.linalg.norm(c[:, None, :] - x[None, lo:hi, :], axis=2) / h
+        t = np.clip(1.0 - 0.5 * q, 0.0, None)
+        out[k:k + chunk] = (alpha * t ** 4 * (2.0 * q + 1.0)).sum(1) * area
+    return float(np.median(out))
+
+
 def turbulence_scales(k, eps, nu, L, H, dr) -> Dict[str, float]:
     """Turbulent length scales of paper Sec. VII.D, eqs. (43)–(45).
 

@@ -372,7 +372,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
         "wall_model": _Key(_Enum("adami", "ghost"), "adami"),  # docs/walls.md
         "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
-        "ale_terms": _Key(_Enum("none", "pair", "gradient"), "none"),  # docs/walls.md
+        "ale_terms": _Key(_Enum("transport", "none", "pair", "gradient"), "transport"),  # docs/walls.md
         "ale_free_surface": _Key(_Bool(), True),
         "cfl_c": _Key(_POS, 1.5),
         "cfl_v": _Key(_POS, 0.125),

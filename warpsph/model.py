@@ -170,7 +170,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.shift_n = float(num.shifting_n)
     prm.shifting = int(bool(num.shifting))
     prm.ale_sun = int(bool(num.ale_sun2019_term))
-    prm.ale_terms = {"none": 0, "pair": 1, "gradient": 2}[num.ale_terms]
+    prm.ale_terms = {"none": 0, "pair": 1, "gradient": 2, "transport": 3}[num.ale_terms]
     prm.ale_free_surface = int(bool(num.ale_free_surface))
     prm.wall_tension = int(bool(num.wall_tension))
     prm.wall_contact = int(bool(num.wall_contact))

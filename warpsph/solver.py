@@ -101,7 +101,7 @@ class SolverDeltaLES:
         self.lam, self.normal, self.grad_rho = z(nf, float), z(nf, wp.vec2), z(nf, wp.vec2)
         self.grad_u, self.mu_t, self.nu_delta, self.tau = z(nf, wp.mat22), z(nf, float), z(nf, float), z(nf, wp.mat22)
         self.vort, self.shift_sum, self.uij_max, self.n_neigh = z(nf, float), z(nf, wp.vec2), z(nf, float), z(nf, int)
-        self.fs_raw, self.fs = z(nf, int), z(nf, int)
+        self.fs_raw, self.fs, self.shift_off = z(nf, int), z(nf, int), z(nf, int)
         self.stage_sum = z((4, rhs.N_SUM), wp.float64)
         self.stage_max = z((4, rhs.N_MAX), wp.float64)
         self.red_sum = _Reducer(nf, rhs.N_SUM, int(reduce.OP_SUM), dev)
@@ -158,8 +158,9 @@ class SolverDeltaLES:
         if s == 0:  # free-surface flags: once per step, frozen for the other stages (spec §2.7 item 6)
             wp.launch(free_surface.detect_free_surface, nf, inputs=[prm, gid, x, self.lam, self.normal, self.fs_raw])
             wp.launch(free_surface.mark_vicinity, nf, inputs=[prm, gid, x, self.fs_raw, self.fs])
-        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.lam, self.normal, self.fs, self.shift_sum,
-                                                           self.uij_max, self.n_neigh, self.ds])
+            wp.launch(shifting.freeze_shift_mask, nf, inputs=[prm, self.lam, self.fs, self.n_neigh, self.shift_off])
+        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.normal, self.fs, self.shift_off, self.shift_sum,
+                                                           self.uij_max, self.ds])
         wp.launch(rhs.fluid_rhs, nf,
                   inputs=[prm, gid, x, u, rho, self.p, self.vol, mass, self.ds, self.grad_rho, self.mu_t,
                           self.nu_delta, self.tau, self.grad_u, self.fs, self.model.wall_mirror, self.kin, s],
@@ -309,6 +310,6 @@ class SolverDeltaLES:
             "p": o(self.p.numpy()), "lam": o(self.lam.numpy()), "normal": o(self.normal.numpy()),
             "fs": o(self.fs.numpy()), "mu_t": o(self.mu_t.numpy()), "nu_delta": o(self.nu_delta.numpy()),
             "vort": o(self.vort.numpy()), "ds": o(self.ds.numpy()), "n_neigh": o(self.n_neigh.numpy()),
-            "dudt": o(self.ku.numpy()), "p_wall": self.p.numpy()[nf:], "sums": o(self.sums.numpy()[:, :nf].T),
+            "dudt": o(self.ku.numpy()), "drhodt": o(self.kr.numpy()), "p_wall": self.p.numpy()[nf:], "sums": o(self.sums.numpy()[:, :nf].T),
             "maxs": o(self.maxs.numpy()[:, :nf].T),
         }
