@@ -12,6 +12,7 @@ from warpsph.analysis import (
     detect_impacts,
     energy_split,
     format_report,
+    kernel_fill,
     main,
     parse_time,
     rate_per_period,
@@ -465,3 +466,22 @@ def test_cli_main(tmp_path, capsys):
     assert "mean dissipation rate" in capsys.readouterr().out
     assert main([str(tmp_path / "missing.h5")]) == 2
     assert "file not found" in capsys.readouterr().err
+
+
+def test_kernel_fill_of_a_lattice_and_of_the_particle_gas():
+    """kernel_fill (docs/walls.md, session 4): the Wendland C2 kernel sum of a square lattice with the rest area per
+    particle is 1 to the kernel's partition-of-unity error (measured 1.0012 at h = 2Δr; bound 2e-3); a checkerboard
+    over the whole tank — half the number density, the "particle gas" — gives 0.5 (measured 0.503, its lattice
+    spacing √2 Δr makes the partition error larger; bound 1e-2), and no particle away from the walls gives NaN."""
+    dr, L, D = 0.002, 0.1, 0.06
+    h = 2 * dr
+    g = np.arange(dr / 2, L, dr)
+    H = 0.03
+    x = np.stack(np.meshgrid(g, np.arange(dr / 2, H, dr)), -1).reshape(-1, 2)
+    area = L * H / len(x)
+    assert abs(kernel_fill(x, L, D, h, area) - 1.0) < 2e-3
+    # every other particle of a lattice over the whole tank: half the number density of the fluid at rest
+    full = np.stack(np.meshgrid(g, np.arange(dr / 2, D, dr)), -1).reshape(-1, 2)
+    gas = full[(np.arange(len(full)) + (np.arange(len(full)) // len(g))) % 2 == 0]
+    assert abs(kernel_fill(gas, L, D, h, dr * dr) - 0.5) < 1e-2
+    assert math.isnan(kernel_fill(x[x[:, 1] < h], L, D, h, area))
