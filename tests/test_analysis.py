@@ -15,6 +15,7 @@ from warpsph.analysis import (
     kernel_fill,
     main,
     parse_time,
+    semi_period_peaks,
     rate_per_period,
     regress_rate,
     turbulence_scales,
@@ -485,3 +486,25 @@ def test_kernel_fill_of_a_lattice_and_of_the_particle_gas():
     gas = full[(np.arange(len(full)) + (np.arange(len(full)) // len(g))) % 2 == 0]
     assert abs(kernel_fill(gas, L, D, h, dr * dr) - 0.5) < 1e-2
     assert math.isnan(kernel_fill(x[x[:, 1] < h], L, D, h, area))
+
+
+def test_semi_period_peaks_in_a_periodic_regime():
+    """A steady dissipation of 2 ΔP-like units plus one smoothed step of known height per half period at phase 0.8
+    (the continuous background that makes detect_impacts find nothing): semi_period_peaks recovers the phase of
+    each peak to the smoothing window (T/40 = 0.05 of a half period) and the loss per half period (step +
+    background × T/2) to 1e-3 relative."""
+    T = 0.2
+    t = np.linspace(0.0, 2.0 * T, 8001)
+    half = T / 2
+    heights = [1.0, 0.7, 1.3, 0.9]
+    E = -2.0 * t / T
+    for k, hgt in enumerate(heights):
+        tk = (k + 0.8) * half
+        E = E - hgt * 0.5 * (1.0 + np.tanh((t - tk) / (0.005 * T)))
+    ev = semi_period_peaks(t, E, T)
+    assert [e["k"] for e in ev] == [0, 1, 2, 3]
+    for e, hgt in zip(ev, heights):
+        assert abs(e["phase"] - 0.8) < 0.05
+        assert e["dE"] == pytest.approx(hgt + 2.0 * half / T, rel=1e-3)
+    with pytest.raises(AnalysisError):
+        semi_period_peaks(t, E, None)

@@ -11,6 +11,9 @@ Pure-numpy building blocks
 ``detect_impacts(t, E, T)``
     Impact events = steps of E_diss (robust threshold on a smoothed dissipation
     power, see the function's docstring).
+``semi_period_peaks(t, E, T)``
+    Per half period of the forcing: the peak time and phase of the smoothed
+    dissipation power and the energy lost (the periodic regime, Fig. 9).
 ``energy_split(t, comps, t_at)``
     Value of each dissipation component at ``t_at`` and its fraction of the sum.
 ``turbulence_scales(k, eps, nu, L, H, dr)``
@@ -45,6 +48,7 @@ __all__ = [
     "regress_rate",
     "rate_per_period",
     "detect_impacts",
+    "semi_period_peaks",
     "energy_split",
     "turbulence_scales",
     "analyze_file",
@@ -482,6 +486,40 @@ def detect_impacts(t, E, T: Optional[float] = None, *,
     return events
 
 
+def semi_period_peaks(t, E, T: float, window: Optional[float] = None) -> List[Dict[str, float]]:
+    """The dissipation of each half period of the forcing (the paper's Fig. 9 reading of the periodic regime,
+    where the impacts follow each other without a quiet background and `detect_impacts` finds no isolated step).
+
+    For every complete half period [kT/2, (k+1)T/2) covered by the record: the time of the peak of the smoothed
+    dissipation power P_s = −dE/dt (same smoother as detect_impacts, window T/40 by default), its phase
+    (t_peak − kT/2)/(T/2) in [0, 1) (the tank is at an extreme of y = −A cos ωt at phase 0 and 1: the paper
+    finds the peak "just before the tank reaches its extremal value"), the peak power, and the energy dissipated
+    over the half period dE = E(kT/2) − E((k+1)T/2) (positive for a loss). Returns [] for a record shorter than
+    a half period."""
+    t, E = _finite_pair(t, E)
+    order = np.argsort(t, kind="stable")
+    t, E = t[order], E[order]
+    if not (T and T > 0) or t.size < 3:
+        raise AnalysisError("semi-period peaks need the period T and at least 3 samples")
+    dts = np.diff(t)
+    dt_med = float(np.median(dts[dts > 0])) if np.any(dts > 0) else float(T)
+    w = max(float(window) if window else T / 40.0, 3.0 * dt_med)
+    P, _ = _smoothed_power(t, E, w)
+    half = 0.5 * float(T)
+    out = []
+    k = int(np.ceil(t[0] / half - 1e-9))
+    while (k + 1) * half <= t[-1] * (1 + 1e-12):
+        a, b = k * half, (k + 1) * half
+        m = (t >= a) & (t < b)
+        if np.count_nonzero(m) >= 2:
+            i = int(np.argmax(np.where(m, P, -np.inf)))
+            out.append({"k": k, "t_peak": float(t[i]), "t_peak_over_T": float(t[i] / T),
+                        "phase": float((t[i] - a) / half), "P_peak": float(P[i]),
+                        "dE": float(np.interp(a, t, E) - np.interp(b, t, E))})
+        k += 1
+    return out
+
+
 def _impact_criterion_summary(t, E, T, window=None):
     """Background/threshold numbers used by detect_impacts (for the report)."""
     t, E = _finite_pair(t, E)
@@ -869,8 +907,19 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
         crit["P_s_max_over_dP"] = _safe_div(crit["P_s_max"], dP)
     except AnalysisError as exc:
         notes.append(f"impact detection skipped: {exc}")
+    semi = []
+    if has_T:
+        try:
+            semi = [{**e, "dE_over_dE": _safe_div(e["dE"], dE), "P_peak_over_dP": _safe_div(e["P_peak"], dP)}
+                    for e in semi_period_peaks(tw, Ew, T, (impact_kwargs or {}).get("window"))]
+        except AnalysisError as exc:
+            notes.append(f"semi-period peaks skipped: {exc}")
     impact_block = {
         "n": len(impacts), "events": impacts,
+        "semi_periods": semi,
+        "semi_period_phase_mean": float(np.mean([e["phase"] for e in semi])) if semi else float("nan"),
+        "semi_period_phase_std": float(np.std([e["phase"] for e in semi], ddof=1)) if len(semi) > 1 else float("nan"),
+        "semi_period_dE_mean_over_dE": float(np.mean([e["dE_over_dE"] for e in semi])) if semi else float("nan"),
         "first_t": impacts[0]["t"] if impacts else float("nan"),
         "first_t_over_T": impacts[0]["t_over_T"] if impacts else float("nan"),
         "first_t_begin_over_T": impacts[0]["t_begin_over_T"] if impacts else float("nan"),
@@ -1122,6 +1171,12 @@ def format_report(res: Mapping[str, Any]) -> str:
                          f"{_fmt(e.get('t'), '.5g'):>10}")
         if len(evs) > 60:
             lines.append(f"  ... {len(evs) - 60} more")
+    semi = imp.get("semi_periods") or []
+    if semi:
+        kv("half periods", _fmt(len(semi)), "",
+           f"peak of P_diss at phase {_fmt(imp.get('semi_period_phase_mean'), '.3f')} ± "
+           f"{_fmt(imp.get('semi_period_phase_std'), '.3f')} of the half period (tank at an extreme at 0 and 1); "
+           f"mean loss {_fmt(imp.get('semi_period_dE_mean_over_dE'), '.3f')} ΔE per half period")
 
     wc = res.get("weak_compressibility", {})
     sec("weak compressibility, eq. (4)")
