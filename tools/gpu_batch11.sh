@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Eleventh GPU batch (issues 2, 3; 2026-12-12 session 4): the particle-gas defect at N = 100 over 8 T.
-# Two runs side by side on the one GPU (each is launch-bound at N = 100, so they share it well), W seconds each:
+# Two runs side by side on the one GPU, W seconds each (measured: 220 steps/s each, 20–30 % less in aggregate than one
+# process alone — docs/performance.md, session 4; kept as the record of the call that produced docs/validation.md):
 #   transport  the default numerics.ale_terms = "transport": continuity follows the shifted particles (docs/walls.md)
 #   noshift    numerics.shifting = false
 # then the analysis of each and the covered fraction / kernel sum per snapshot (tools/fill_scan.py).
