@@ -33,10 +33,11 @@ for part in $PARTS; do
             python3 tools/heave_validation.py --N 200 --periods 2 --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
               >> "$L" 2>&1
           fi ;;
-    ens)  [ -n "${ENS_TAR:-}" ] && tar xf "$ENS_TAR" -C "$OUT"  # the previous call's members: skip, resume
+    ens)  [ -n "${ENS_TAR:-}" ] && tar xzf "$ENS_TAR" -C "$OUT"  # the previous call's members: skip, resume
           python3 -m warpsph study ensemble heave_tank --N $NN --realisations 10 --noise 0.01 --periods 8 \
+            --set output.series_every=8 --set output.snapshot_every=4 \
             --out "$OUT"/table1 --wall-limit "${WENS:-50}" >> "$L" 2>&1
-          (cd "$OUT" && tar cf table1.tar table1 && rm -rf table1) ;;
+          (cd "$OUT" && tar czf table1.tar.gz table1 && rm -rf table1) ;;
   esac
 done
 for f in "$OUT"/heave_N*.h5; do
