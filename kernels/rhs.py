@@ -14,7 +14,8 @@ from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan
                        viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
-from .sph import ALE_TRANSPORT, ALE_GRADIENT, ALE_PAIR, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps, wendland_grad
+from .sph import (ALE_GRADIENT, ALE_PAIR, ALE_TRANSPORT, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps,
+                  wendland_grad)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -95,8 +96,7 @@ def fluid_rhs(
     ndi = nu_delta[i]
     taui = tau[i]
     nu = prm.mu / prm.rho0
-    ale_here = prm.ale_free_surface != 0 or fs[i] == 0
-    ale_on = prm.ale_terms == ALE_PAIR and ale_here
+    ale_on = prm.ale_terms == ALE_PAIR and (prm.ale_free_surface != 0 or fs[i] == 0)
     ale_t = prm.ale_terms == ALE_TRANSPORT
 
     cu_f = float(0.0)

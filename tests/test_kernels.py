@@ -10,7 +10,7 @@ from warpsph.kernels.boundary import wall_contact_acceleration
 from warpsph.kernels.neighbors import count_neighbors, positions_to_points
 from warpsph.kernels.shifting import clip_into_walls
 from warpsph.kernels.sph import SPHParams, wendland_grad, wendland_w
-from warpsph.model import build_model
+from warpsph.model import build_model, wendland_grad_np
 from warpsph.solver import SolverDeltaLES
 from warpsph.state import State
 
@@ -154,11 +154,7 @@ def test_transport_continuity_follows_the_shifted_particles(device, heave_case):
     x, ds, rho = f["x"].astype(np.float64), f["ds"].astype(np.float64), f["rho"].astype(np.float64)
     assert x[:, 0].min() > m.params.support and x[:, 1].min() > m.params.support  # no dummy takes part
     vol = m.mass.numpy()[:nf].astype(np.float64) / rho
-    h = case.h
-    alpha = 7.0 / (4.0 * math.pi * h * h)
-    rij = x[:, None, :] - x[None, :, :]
-    q = np.linalg.norm(rij, axis=2) / h
-    G = np.where(q[..., None] < 2.0, rij * (-5.0 * alpha / h**2) * np.clip(1.0 - 0.5 * q, 0.0, None)[..., None] ** 3, 0.0)
+    G = wendland_grad_np(x[:, None, :] - x[None, :, :], case.h)
     ref = -rho * np.einsum("ijk,ijk->i", ds[None, :, :] - ds[:, None, :], G * vol[None, :, None])
     diff = f["drhodt"].astype(np.float64) - out["none"]["drhodt"].astype(np.float64)
     assert np.abs(ref).max() > 0.0

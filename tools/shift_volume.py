@@ -15,14 +15,7 @@ import sys
 import numpy as np
 
 from _diag import setup
-
-
-def wendland_grad(rij, r, h):
-    q = r / h
-    a = 7.0 / (4.0 * np.pi * h * h)
-    dw = np.where(q < 2.0, a * (-5.0 * q) * (1.0 - 0.5 * q) ** 3 / h, 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(r[..., None] > 0, dw[..., None] * rij / r[..., None], 0.0)
+from warpsph.model import wendland_grad_np
 
 
 def main(argv):
@@ -50,9 +43,7 @@ def main(argv):
             fs = sol.fs.numpy()
             lam = sol.lam.numpy()
             xi = x[:nf]
-            rij = xi[:, None, :] - x[None, :, :]
-            r = np.linalg.norm(rij, axis=2)
-            G = wendland_grad(rij, r, h)
+            G = wendland_grad_np(xi[:, None, :] - x[None, :, :], h)
             div = np.einsum("ijk,ijk->i", ds[None, :, :] - ds[:nf, None, :], G * vol[None, :, None])
             rate = vol[:nf] * div
             work = -sol.p.numpy()[:nf].astype(np.float64) * rate

@@ -355,6 +355,17 @@ def _runs(mask):
     return list(zip(starts.tolist(), ends.tolist()))
 
 
+def _power_window(t, T, window=None) -> float:
+    """Half-width of the smoother of −dE/dt (sorted times t): ``window``, by default T/40 (T given) or 1/200 of
+    the record, and never less than 3 sample spacings."""
+    span = float(t[-1] - t[0])
+    dts = np.diff(t)
+    dt_med = float(np.median(dts[dts > 0])) if np.any(dts > 0) else span
+    if window is None:
+        window = float(T) / 40.0 if (T is not None and float(T) > 0) else span / 200.0
+    return max(float(window), 3.0 * dt_med)
+
+
 def detect_impacts(t, E, T: Optional[float] = None, *,
                    window: Optional[float] = None,
                    k_median: float = 3.0,
@@ -410,11 +421,7 @@ def detect_impacts(t, E, T: Optional[float] = None, *,
     if not span > 0:
         raise AnalysisError("impact detection needs at least two distinct times")
     have_T = T is not None and float(T) > 0
-    dts = np.diff(t)
-    dt_med = float(np.median(dts[dts > 0])) if np.any(dts > 0) else span
-    if window is None:
-        window = float(T) / 40.0 if have_T else span / 200.0
-    w = max(float(window), 3.0 * dt_med)
+    w = _power_window(t, T, window)
     if merge_gap is None:
         merge_gap = float(T) / 8.0 if have_T else 2.0 * w
 
@@ -501,9 +508,7 @@ def semi_period_peaks(t, E, T: float, window: Optional[float] = None) -> List[Di
     t, E = t[order], E[order]
     if not (T and T > 0) or t.size < 3:
         raise AnalysisError("semi-period peaks need the period T and at least 3 samples")
-    dts = np.diff(t)
-    dt_med = float(np.median(dts[dts > 0])) if np.any(dts > 0) else float(T)
-    w = max(float(window) if window else T / 40.0, 3.0 * dt_med)
+    w = _power_window(t, T, window if window else None)
     P, _ = _smoothed_power(t, E, w)
     half = 0.5 * float(T)
     out = []
@@ -523,13 +528,7 @@ def semi_period_peaks(t, E, T: float, window: Optional[float] = None) -> List[Di
 def _impact_criterion_summary(t, E, T, window=None):
     """Background/threshold numbers used by detect_impacts (for the report)."""
     t, E = _finite_pair(t, E)
-    span = float(t[-1] - t[0])
-    dts = np.diff(t)
-    dt_med = float(np.median(dts[dts > 0])) if np.any(dts > 0) else span
-    have_T = T is not None and float(T) > 0
-    if window is None:
-        window = float(T) / 40.0 if have_T else span / 200.0
-    w = max(float(window), 3.0 * dt_med)
+    w = _power_window(t, T, window)
     P, _ = _smoothed_power(t, E, w)
     return {"window": w, "background_rate": float(np.median(P)),
             "P_s_max": float(np.max(P))}
@@ -592,14 +591,13 @@ def kernel_fill(x, L, D, h, area, chunk=512) -> float:
     xi = x[far]
     if len(xi) == 0:
         return float("nan")
-    alpha = 7.0 / (4.0 * np.pi * h * h)
+    from warpsph.model import wendland_w_np  # lazy: the model module imports warp
+
     out = np.empty(len(xi))
     for k in range(0, len(xi), chunk):
         c = xi[k:k + chunk]
         lo, hi = np.searchsorted(x[:, 0], [c[0, 0] - 2 * h, c[-1, 0] + 2 * h])
-        q = np.linalg.norm(c[:, None, :] - x[None, lo:hi, :], axis=2) / h
-        t = np.clip(1.0 - 0.5 * q, 0.0, None)
-        out[k:k + chunk] = (alpha * t ** 4 * (2.0 * q + 1.0)).sum(1) * area
+        out[k:k + chunk] = wendland_w_np(np.linalg.norm(c[:, None, :] - x[None, lo:hi, :], axis=2), h).sum(1) * area
     return float(np.median(out))
 
 

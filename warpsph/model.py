@@ -15,7 +15,7 @@ from warpsph.kernels.motion import MotionParams
 from warpsph.kernels.sph import SCHEME_DELTA_LES, SCHEME_LES_SPH, SPHParams
 from warpsph.kernels.integrate import StepParams
 
-__all__ = ["Model", "build_model", "lattice", "wendland_w_np"]
+__all__ = ["Model", "build_model", "lattice", "wendland_grad_np", "wendland_w_np"]
 
 
 def wendland_w_np(r, h):
@@ -24,6 +24,15 @@ def wendland_w_np(r, h):
     alpha = 7.0 / (4.0 * math.pi * h * h)
     t = np.clip(1.0 - 0.5 * q, 0.0, None)
     return alpha * t**4 * (1.0 + 2.0 * q)
+
+
+def wendland_grad_np(rij, h):
+    """∇_i W_ij = −(5 α_D / h²)(1 − q/2)³ r_ij for r_ij = x_i − x_j (..., 2) in numpy: the host twin of
+    kernels.sph.wendland_grad, for diagnostics and host reference sums in tests."""
+    rij = np.asarray(rij, dtype=np.float64)
+    q = np.linalg.norm(rij, axis=-1) / h
+    alpha = 7.0 / (4.0 * math.pi * h * h)
+    return rij * (-5.0 * alpha / (h * h) * np.clip(1.0 - 0.5 * q, 0.0, None) ** 3)[..., None]
 
 
 @dataclass

@@ -310,6 +310,7 @@ class SolverDeltaLES:
             "p": o(self.p.numpy()), "lam": o(self.lam.numpy()), "normal": o(self.normal.numpy()),
             "fs": o(self.fs.numpy()), "mu_t": o(self.mu_t.numpy()), "nu_delta": o(self.nu_delta.numpy()),
             "vort": o(self.vort.numpy()), "ds": o(self.ds.numpy()), "n_neigh": o(self.n_neigh.numpy()),
-            "dudt": o(self.ku.numpy()), "drhodt": o(self.kr.numpy()), "p_wall": self.p.numpy()[nf:], "sums": o(self.sums.numpy()[:, :nf].T),
+            "dudt": o(self.ku.numpy()), "drhodt": o(self.kr.numpy()), "p_wall": self.p.numpy()[nf:],
+            "sums": o(self.sums.numpy()[:, :nf].T),
             "maxs": o(self.maxs.numpy()[:, :nf].T),
         }
