@@ -16,6 +16,7 @@ from warpsph.analysis import (
     main,
     parse_time,
     semi_period_peaks,
+    first_burst,
     rate_per_period,
     regress_rate,
     turbulence_scales,
@@ -508,3 +509,22 @@ def test_semi_period_peaks_in_a_periodic_regime():
         assert e["dE"] == pytest.approx(hgt + 2.0 * half / T, rel=1e-3)
     with pytest.raises(AnalysisError):
         semi_period_peaks(t, E, None)
+
+
+def test_first_burst_marks_the_onset_of_a_continuous_dissipation():
+    """A quiet slab (0.01 ΔP-like units) until t0 = 0.56 T, then a continuous 2.5 units per period with a bump
+    per half period — no isolated step, so detect_impacts finds none, as in the runs with shifting — the onset of
+    first_burst is t0 to within the smoothing window (T/40), and its first peak lies after t0. A record that
+    dissipates nothing is refused."""
+    T = 0.2
+    t = np.linspace(0.0, 3.0 * T, 12001)
+    t0 = 0.56 * T
+    ramp = np.clip(t - t0, 0.0, None) / T
+    E = -0.01 * t / T - 2.5 * ramp - 0.3 * ramp * (1.0 + np.sin(4.0 * np.pi * t / T)) / 2.0
+    assert detect_impacts(t, E, T) == []
+    fb = first_burst(t, E, T)
+    assert abs(fb["t_onset"] - t0) < T / 40.0
+    assert fb["t_peak"] > t0
+    assert fb["P_mean"] == pytest.approx((E[0] - E[-1]) / (t[-1] - t[0]))
+    with pytest.raises(AnalysisError):
+        first_burst(t, 0.01 * t, T)

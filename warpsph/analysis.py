@@ -49,6 +49,7 @@ __all__ = [
     "rate_per_period",
     "detect_impacts",
     "semi_period_peaks",
+    "first_burst",
     "energy_split",
     "turbulence_scales",
     "analyze_file",
@@ -525,6 +526,40 @@ def semi_period_peaks(t, E, T: float, window: Optional[float] = None) -> List[Di
     return out
 
 
+def first_burst(t, E, T: Optional[float] = None, window: Optional[float] = None,
+                frac: float = 1.0) -> Dict[str, float]:
+    """The first impact as the onset of strong dissipation, for records where `detect_impacts` finds no isolated
+    step (with the shifting the first roof impact is gradual: the jets arrive over ~0.1 T, not as one flat slab).
+
+    Before the first impact the fluid moves as a nearly rigid slab and dissipates almost nothing; the first time
+    t_onset at which the smoothed dissipation power P_s (same smoother as detect_impacts) exceeds ``frac`` times
+    the record's mean rate P̄ = (E[0] − E[-1])/(t[-1] − t[0]) marks it. Also returned: the first local maximum of
+    P_s after t_onset (t_peak, P_peak). For a sharp step this is where the step's triangle crosses P̄, i.e.
+    before the step by window·(1 − P̄/P_peak) at most. Raises AnalysisError when P̄ ≤ 0 (nothing dissipated) or
+    P_s never exceeds frac·P̄."""
+    t, E = _finite_pair(t, E)
+    order = np.argsort(t, kind="stable")
+    t, E = t[order], E[order]
+    if t.size < 3 or not t[-1] > t[0]:
+        raise AnalysisError("the first burst needs at least 3 samples over a positive span")
+    P_mean = float(E[0] - E[-1]) / float(t[-1] - t[0])
+    if not P_mean > 0:
+        raise AnalysisError(f"the first burst needs a dissipating record (mean rate {P_mean:.4g} ≤ 0)")
+    w = _power_window(t, T, window)
+    P, _ = _smoothed_power(t, E, w)
+    above = np.flatnonzero(P > frac * P_mean)
+    if above.size == 0:
+        raise AnalysisError(f"P_s never exceeds {frac:g} × the mean rate {P_mean:.4g}")
+    i = int(above[0])
+    j = i
+    while j + 1 < P.size and P[j + 1] >= P[j]:
+        j += 1
+    have_T = T is not None and float(T) > 0
+    return {"t_onset": float(t[i]), "t_onset_over_T": float(t[i] / T) if have_T else float("nan"),
+            "t_peak": float(t[j]), "t_peak_over_T": float(t[j] / T) if have_T else float("nan"),
+            "P_peak": float(P[j]), "P_mean": P_mean, "frac": float(frac), "window": w}
+
+
 def _impact_criterion_summary(t, E, T, window=None):
     """Background/threshold numbers used by detect_impacts (for the report)."""
     t, E = _finite_pair(t, E)
@@ -912,7 +947,14 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
                     for e in semi_period_peaks(tw, Ew, T, (impact_kwargs or {}).get("window"))]
         except AnalysisError as exc:
             notes.append(f"semi-period peaks skipped: {exc}")
+    burst = None
+    try:
+        burst = first_burst(tw, Ew, T if has_T else None, (impact_kwargs or {}).get("window"))
+        burst["P_peak_over_dP"] = _safe_div(burst["P_peak"], dP)
+    except AnalysisError as exc:
+        notes.append(f"first burst skipped: {exc}")
     impact_block = {
+        "first_burst": burst,
         "n": len(impacts), "events": impacts,
         "semi_periods": semi,
         "semi_period_phase_mean": float(np.mean([e["phase"] for e in semi])) if semi else float("nan"),
@@ -1152,6 +1194,11 @@ def format_report(res: Mapping[str, Any]) -> str:
     kv("events", _fmt(imp.get("n")), "", f"{_fmt(imp.get('per_period'), '.3g')} per period")
     kv("first impact t/T", _fmt(imp.get("first_t_over_T"), ".4f"), "",
        f"onset {_fmt(imp.get('first_t_begin_over_T'), '.4f')} T; paper 0.56 (N=200)")
+    fb = imp.get("first_burst") or {}
+    if fb:
+        kv("first burst t/T", _fmt(fb.get("t_onset_over_T"), ".4f"), "",
+           f"P_diss first above the mean rate; its first peak at {_fmt(fb.get('t_peak_over_T'), '.4f')} T, "
+           f"{_fmt(fb.get('P_peak_over_dP'), '.3g')} ΔP")
     kv("mean loss per impact", _fmt(imp.get("mean_dE_over_dE"), ".4f"), "ΔE")
     crit = imp.get("criterion") or {}
     if crit:
