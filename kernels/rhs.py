@@ -135,6 +135,8 @@ def fluid_rhs(
         if les:
             c = continuity_monaghan(rhoj, ui - uj, G, vj)
             mp = pressure_monaghan(rhoi, rhoj, pi, pj, G, vj)
+            if not fluid and prm.wall_tension == 0:
+                mp = -rhoi * rhoj * vj * wp.max(pi / (rhoi * rhoi) + pj / (rhoj * rhoj), 0.0) * G
         else:
             c = continuity_velocity(rhoi, uj - ui, G, vj)
             mp = pressure_delta(pi, pj, G, vj)

@@ -57,6 +57,7 @@ for part in $PARTS; do
 done
 for f in "$OUT"/heave_N*.h5; do
   [ -f "$f" ] || continue
+  [ "${ANALYZE:-1}" = 0 ] && continue  # analyse at home: fill_scan of an 8 T N = 100 file takes minutes
   python3 tools/fill_scan.py "$f" >> "$L" 2>&1
   python3 -m warpsph analyze "$f" --t-split 8T >> "$L" 2>&1 || python3 -m warpsph analyze "$f" >> "$L" 2>&1
 done
