@@ -132,16 +132,23 @@ def fluid_rhs(
         # --- continuity and pressure
         c = float(0.0)
         mp = wp.vec2(0.0, 0.0)
+        # ten < 0: the pair pulls (wall tension); its sign is that of the pressure term of each scheme
+        ten = float(0.0)
         if les:
             c = continuity_monaghan(rhoj, ui - uj, G, vj)
             mp = pressure_monaghan(rhoi, rhoj, pi, pj, G, vj)
-            if not fluid and prm.wall_tension == 0:
-                mp = -rhoi * rhoj * vj * wp.max(pi / (rhoi * rhoi) + pj / (rhoj * rhoj), 0.0) * G
+            ten = pi / (rhoi * rhoi) + pj / (rhoj * rhoj)
         else:
             c = continuity_velocity(rhoi, uj - ui, G, vj)
             mp = pressure_delta(pi, pj, G, vj)
-            if not fluid and prm.wall_tension == 0:
-                mp = -wp.max(pi + pj, 0.0) * vj * G  # walls push, never pull (docs/walls.md)
+            ten = pi + pj
+        if not fluid and prm.wall_tension == 0 and ten < 0.0:
+            # walls that never pull: a fluid–dummy pair in tension drops out whole, its force and the compression
+            # it causes, so the wall does no work on the fluid it lets go. Clamping the force alone kept the
+            # compression term, whose power V_i V_j p_i u_i·∇W fed the detaching fluid (docs/walls.md, session 5)
+            c = 0.0
+            mp = wp.vec2(0.0, 0.0)
+        if not les:
             if ale_t:
                 # transport: ρ_i follows particles that move with u + δu (masses are fixed, so ρ_i V_i = m_i
                 # must keep describing the area they cover; docs/walls.md, session 4)

@@ -91,6 +91,23 @@ def test_les_sph_budget_closes(heave_case):
     assert np.all(ser["P_Vturb"] <= 1e-12)
 
 
+@pytest.mark.parametrize("scheme", ["delta-les-sph", "les-sph"])
+def test_walls_that_never_pull_let_the_fluid_go_without_feeding_it(heave_case, scheme):
+    """numerics.wall_tension = false: a fluid–dummy pair in tension drops out whole (force and compression), so as
+    the slab leaves the bottom after t/T = 0.25 the walls do no work on it: |E_B| stays at the level of the
+    compression phase. Clamping only the force (the option before session 5) kept the pair's compression term,
+    whose power V_i V_j p_i u_i·∇W fed the detaching fluid. N = 16 to 0.4 T, measured 2026-12-12 (docs/walls.md):
+    max E_B 0.036 ΔE (delta-les-sph) and 0.013 ΔE (les-sph); the force clamp alone gave 0.33 and 0.20 ΔE."""
+    case, ser = _run_to_end(heave_case, **{"numerics.N": 16, "run.periods": 0.4, "numerics.scheme": scheme,
+                                           "numerics.wall_tension": False})
+    t = ser["t"] / case.motion.period
+    assert t[-1] > 0.399
+    ybot = ser["E_B"] / case.dE
+    print(f"{scheme}: E_B/ΔE at 0.25 T {np.interp(0.25, t, ybot):.2e}, max {ybot.max():.2e}, "
+          f"eps max {np.abs(ser['eps']).max() / case.dE:.2e}")
+    assert ybot.max() < 0.08
+
+
 @pytest.mark.slow
 def test_gradient_ale_terms_remove_most_of_the_pair_form_injection(heave_case):
     """ALE terms of (33) through the first roof impact at N = 16 (0.62 T), docs/walls.md. Measured 2026-12-12:
