@@ -12,6 +12,7 @@
 #   ens   the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, WENS seconds per member, packed into
 #         one tar file (the device returns at most 8 files); ENS_TAR = that tar from an earlier call resumes it.
 #   les   les-sph at N = NLES (default 100) over 1 T (cavitation, flat roof impact; issue 6), WLES seconds;
+#         LESSET adds options, e.g. LESSET="--set numerics.wall_tension=false" (docs/walls.md, session 5);
 # RESUME (a dir holding earlier .tgz files of this script) unpacks them first, so every part resumes its run.
 # NN overrides the resolution of n100/r0 (NN=8 for a CPU dry run of the script). Everything prints into
 # $OUT/batch.log; then the fill scan and the analysis of each run.
@@ -40,7 +41,7 @@ for part in $PARTS; do
             --set output.series_every=8 --out "$OUT" --wall-limit "${WR0:-400}" $RS >> "$L" 2>&1 ;;
     les)  RS=""; ls "$OUT"/heave_N${NLES:-100}_scheme_*.h5 > /dev/null 2>&1 && RS=--resume
           python3 tools/heave_validation.py --N ${NLES:-100} --periods 1 --set numerics.scheme=les-sph \
-            --set output.snapshot_every=0.025 --set output.fields=[\"x\"] --out "$OUT" --wall-limit "${WLES:-200}" $RS >> "$L" 2>&1 ;;
+            --set output.snapshot_every=0.025 --set output.fields=[\"x\"] ${LESSET:-} --out "$OUT" --wall-limit "${WLES:-200}" $RS >> "$L" 2>&1 ;;
     n200) if [ -f "$OUT"/heave_N200_fields.h5 ]; then
             python3 tools/heave_validation.py --N 200 --periods 2 --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
               --resume >> "$L" 2>&1
