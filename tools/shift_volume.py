@@ -8,7 +8,7 @@ area they cover. With numerics.ale_terms = "none" the densities do not follow it
 volume created from nothing. And the pressure work of the shifting with the transport continuity, −V_i p_i div δu_i
 (its part of P(δu); the rest is the potential-energy term g m δv). Printed per half period, summed by free-surface
 class (fs = 0 interior, 1 free surface, 2 vicinity) and by λ band: the volume as a fraction of the fluid area L H
-per period, the work in ΔP.
+per period, the work in ΔP; and the work split by the sign of the particle's pressure (tension p < 0 or not).
 """
 import sys
 
@@ -29,6 +29,7 @@ def main(argv):
     acc_l = np.zeros(len(bands))
     work_fs = np.zeros(3)
     work_l = np.zeros(len(bands))
+    work_p = np.zeros(2)  # p < 0, p >= 0
     nsamp = 0
     half = 0.5
     k = 0
@@ -46,7 +47,9 @@ def main(argv):
             G = wendland_grad_np(xi[:, None, :] - x[None, :, :], h)
             div = np.einsum("ijk,ijk->i", ds[None, :, :] - ds[:nf, None, :], G * vol[None, :, None])
             rate = vol[:nf] * div
-            work = -sol.p.numpy()[:nf].astype(np.float64) * rate
+            p = sol.p.numpy()[:nf].astype(np.float64)
+            work = -p * rate
+            work_p += (work[p < 0].sum(), work[p >= 0].sum())
             for c in range(3):
                 acc_fs[c] += rate[fs == c].sum()
                 work_fs[c] += work[fs == c].sum()
@@ -63,8 +66,9 @@ def main(argv):
                   " ".join(f"[{lo:g},{hi:g}) {v * f:+.4f}" for (lo, hi), v in zip(bands, acc_l)))
             print(f"          −V p div δu / ΔP:           by fs 0,1,2: "
                   + " ".join(f"{v * w:+.3f}" for v in work_fs) + "  by λ " +
-                  " ".join(f"[{lo:g},{hi:g}) {v * w:+.3f}" for (lo, hi), v in zip(bands, work_l)))
-            for a in (acc_fs, acc_l, work_fs, work_l):
+                  " ".join(f"[{lo:g},{hi:g}) {v * w:+.3f}" for (lo, hi), v in zip(bands, work_l))
+                  + f"  by p: < 0 {work_p[0] * w:+.3f}, >= 0 {work_p[1] * w:+.3f}")
+            for a in (acc_fs, acc_l, work_fs, work_l, work_p):
                 a[:] = 0
             nsamp = 0
             half += 0.5
