@@ -116,8 +116,9 @@ def _heave(heave_case, device, wall, periods=0.75, N=25):
 
 @pytest.fixture(scope="module")
 def heave_run(heave_case):
-    """The paper's case (free-slip) at N = 25 over 0.75 T, shared by the tests below (one 90 s CPU run)."""
-    return _heave(heave_case, "cpu", "free-slip")
+    """The paper's case (free-slip) at N = 25 over one period (issue 3 asks the closure over one period; issue 2
+    the roof impact within 0.75 T), shared by the tests below (one ~2 min CPU run)."""
+    return _heave(heave_case, "cpu", "free-slip", periods=1.0)
 
 
 @pytest.mark.slow
@@ -130,7 +131,7 @@ def test_heave_N25_finite_and_jets_hit_the_roof(heave_run):
 
 @pytest.mark.slow
 def test_heave_N25_keeps_particles_inside(heave_run):
-    """Through the first roof impact and into the bottom impact (0.75 T) no fluid particle gets past the first
+    """Through the first roof impact and the bottom impact (1 T) no fluid particle gets past the first
     dummy layer (Δr/2 beyond the wall line). Before the wall clip of the shifting (docs/walls.md) films on the
     side walls went 0.87 Δr past the wall line at t/T ≈ 0.55; measured now: < 0.41 Δr over 1 T."""
     case, m, st, ser, t_hit, finite = heave_run
