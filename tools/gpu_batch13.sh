@@ -8,7 +8,8 @@
 #   off   resume session 4's N = 100 `numerics.shifting = false` run (5.97 T) to 8 T, WOFF seconds (~90 s);
 #   r0    N = 100 over 8 T with numerics.shifting_R = 0 (the R-term drives the shifting power and the rest current,
 #         docs/walls.md session 4), WR0 seconds (~390 s for 8 T on an H100);
-#   n200  N = 200 with the default over 2 T, W200 seconds (resumes its file when RESUME brought it back);
+#   n200  N = 200 with the default over P200 periods (default 2), W200 seconds (resumes its file when RESUME
+#         brought it back; a resume may raise P200);
 #   ens   the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, WENS seconds per member, packed into
 #         one tar file (the device returns at most 8 files); ENS_TAR = that tar from an earlier call resumes it.
 #   les   les-sph at N = NLES (default 100) over 1 T (cavitation, flat roof impact; issue 6), WLES seconds;
@@ -43,10 +44,10 @@ for part in $PARTS; do
           python3 tools/heave_validation.py --N ${NLES:-100} --periods 1 --set numerics.scheme=les-sph \
             --set output.snapshot_every=0.025 --set output.fields=[\"x\"] ${LESSET:-} --out "$OUT" --wall-limit "${WLES:-200}" $RS >> "$L" 2>&1 ;;
     n200) if [ -f "$OUT"/heave_N200_fields.h5 ]; then
-            python3 tools/heave_validation.py --N 200 --periods 2 --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
+            python3 tools/heave_validation.py --N 200 --periods "${P200:-2}" --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
               --resume >> "$L" 2>&1
           else
-            python3 tools/heave_validation.py --N 200 --periods 2 --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
+            python3 tools/heave_validation.py --N 200 --periods "${P200:-2}" --set "$F" --out "$OUT" --wall-limit "${W200:-300}" \
               >> "$L" 2>&1
           fi ;;
     ens)  [ -n "${ENS_TAR:-}" ] && tar xzf "$ENS_TAR" -C "$OUT"  # the previous call's members: skip, resume
