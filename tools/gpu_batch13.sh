@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Thirteenth GPU batch (session 5; issues 2, 3, 6, 8): gpu_batch12.sh plus the shifting-off resume, the les-sph
+# Thirteenth GPU batch (session 5; issues 2, 3, 6, 8): the never-run session-4 plan (gpu_batch12.sh, removed) plus the shifting-off resume, the les-sph
 # run, and every run packed into one .tgz (the device returns at most 8 files of 16 MiB; an N = 100 file reaches
 # ~18 MB at 8 T and gzips to ~70 %). One process at a time (two side by side lose 20–30 %, docs/performance.md).
 # PARTS picks, in this order (default "n100 off n200"):
