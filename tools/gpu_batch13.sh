@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Thirteenth GPU batch (session 5; issues 2, 3, 6, 8): the never-run session-4 plan (gpu_batch12.sh, removed)
 # plus the shifting-off resume, the les-sph run, and every run packed into one .tgz (the device returns at most
-# 8 files of 16 MiB; an N = 100 file reaches ~18 MB at 8 T and gzips to ~70 %). One process at a time (two side by side lose 20–30 %, docs/performance.md).
+# 8 files of 16 MiB; an N = 100 file reaches ~18 MB at 8 T and gzips to ~70 %). One process at a time (two side
+# by side lose 20–30 %, docs/performance.md).
 # PARTS picks, in this order (default "n100 off n200"):
 #   n100  resume session 4's N = 100 default run (5.50 T; its file and checkpoint in $RESUME100, default out/s4) to
 #         its 8 T, W100 seconds (about 2.5 T × 31 700 steps at ~650 steps/s on an H100: ~125 s);
