@@ -240,3 +240,18 @@ def test_study_directory_is_handed_to_plot_study(run_file, tmp_path, capsys, mon
     assert main(["plot", str(study), "--figure", "rate_vs_N", "--out", "x.png", "--dpi", "80"]) == 0
     assert calls[-1] == (str(study), "rate_vs_N", "x.png", {"dpi": 80})
     _fails(capsys, [str(study), run_file, "--figure", "ensemble"], "must be given alone")
+
+
+def test_energies_option_plots_the_eq28_reading(run_file, tmp_path):
+    """--energies draws E_diss from the energies, eq. (28), instead of the power sum (42): the plotted curve ends at
+    the file's E_diss_28 (resp. E_diss) over ΔE, and the two readings differ by the closure residual only."""
+    with h5py.File(run_file, "r") as f:
+        s = f["series"]
+        e42, e28 = float(s["E_diss"][-1]), float(s["E_diss_28"][-1])
+        dE = float(f.attrs["dE"])
+    a = P.plot("compare", [run_file], out=str(tmp_path / "a.png"))
+    b = P.plot("compare", [run_file], out=str(tmp_path / "b.png"), energies=True)
+    assert a["last"][0] == pytest.approx(e42 / dE, rel=1e-12)
+    assert b["last"][0] == pytest.approx(e28 / dE, rel=1e-12)
+    with pytest.raises(P.PlotError, match="energies"):
+        P.plot("pdiss", [run_file], out=str(tmp_path / "c.png"), energies=True)

@@ -16,7 +16,7 @@ __all__ = ["register", "cmd_plot"]
 
 # python option name -> command-line flag (for messages)
 FLAGS = {"times": "--times", "tmin": "--tmin", "tmax": "--tmax", "ballistic": "--ballistic",
-         "ballistic_gravity": "--ballistic-gravity", "smooth": "--smooth", "t_start": "--t-start",
+         "ballistic_gravity": "--ballistic-gravity", "energies": "--energies", "smooth": "--smooth", "t_start": "--t-start",
          "labels": "--labels", "vmin": "--vmin", "vmax": "--vmax", "cmap": "--cmap", "parts": "--no-parts",
          "title": "--title", "dpi": "--dpi"}
 
@@ -28,6 +28,7 @@ def _options(args):
         "tmin": args.tmin,
         "tmax": args.tmax,
         "ballistic": True if args.ballistic or args.ballistic_gravity else None,
+        "energies": True if args.energies else None,
         "ballistic_gravity": True if args.ballistic_gravity else None,
         "smooth": args.smooth,
         "t_start": args.t_start,
@@ -114,6 +115,9 @@ def register(subparsers):
     q.add_argument("--ballistic", action="store_true", help="ediss/compare: overlay the 1D inelastic model")
     q.add_argument("--ballistic-gravity", action="store_true",
                    help="ediss/compare: the 1D model with gravity (implies --ballistic)")
+    q.add_argument("--energies", action="store_true",
+                   help="ediss/compare: E_diss from the energies, eq. (28), not the sum of the powers (42); they "
+                        "differ by the closure residual")
     q.add_argument("--smooth", type=float, help="pdiss: box-average window in periods (default 0.02, 0: raw)")
     q.add_argument("--t-start", help="longtime: start of the regression (seconds, or periods as 2T)")
     q.add_argument("--labels", help="compare/probe/maps: comma-separated legend labels, one per run")

@@ -393,7 +393,10 @@ _STYLES = ["-", "--", ":", (0, (5, 1, 1, 1, 1, 1))]  # "-." is the 1D model's (F
 _COLORS = ["k", "tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 
 
-def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravity):
+def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravity, energies=False):
+    # energies: E_diss from the energies, eq. (28), instead of the sum of the dissipative powers (42). They differ
+    # by the closure residual ε, i.e. by what the time integration itself takes out (les-sph across its impacts)
+    name = "E_diss_28" if energies else "E_diss"
     ax = fig.add_subplot(1, 1, 1)
     info = {"runs": [r.path for r in runs]}
     t_end = 0.0
@@ -401,10 +404,12 @@ def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravi
     for k, r in enumerate(runs):
         x, xl = r.time()
         m = _window(r, x, tmin, tmax)
-        E, unit = r.energy(r.get("E_diss", figure))
+        E, unit = r.energy(r.get(name, figure))
+        lab = "E_diss (28)" if energies else "E_diss"
         ax.plot(x[m], E[m], ls=_STYLES[k % len(_STYLES)], color=_COLORS[k % len(_COLORS)], lw=1.4,
-                label=f"E_diss, {r.label}" if len(runs) > 1 else "E_diss")
+                label=f"{lab}, {r.label}" if len(runs) > 1 else lab)
         t_end = max(t_end, float(r.series["t"][m][-1]))
+        info.setdefault("last", []).append(float(E[m][-1]))  # the plotted curve's last value (for checks)
         ylab = ylab or f"E_diss{unit}"
         if times and k == 0:
             _check_times_in_series(r, times, x)
@@ -438,24 +443,26 @@ def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravi
 
 
 def plot_ediss(runs, out, times=None, tmin=None, tmax=None, ballistic=False, ballistic_gravity=False,
-               title=None, dpi=None):
+               energies=False, title=None, dpi=None):
     """Fig. 3: E_diss/ΔE (solid) and the tank elevation y_tank/A (dashed, right axis) of one run; ``times``
     (t/T) are marked on the curve with the labels (a), (b), ... of the field maps (Fig. 2)."""
     runs = _as_runs(runs)
     fig = _new_figure((7.0, 4.0))
-    _, info = _ediss_axes(fig, runs[:1], "ediss", tmin, tmax, parse_times(times), ballistic, ballistic_gravity)
+    _, info = _ediss_axes(fig, runs[:1], "ediss", tmin, tmax, parse_times(times), ballistic, ballistic_gravity,
+                          energies)
     info["out"] = _save(fig, out, dpi, title)
     return info
 
 
 def plot_compare(runs, out, labels=None, ballistic=False, ballistic_gravity=False, times=None, tmin=None,
-                 tmax=None, title=None, dpi=None):
+                 tmax=None, energies=False, title=None, dpi=None):
     """Fig. 6 / 8: E_diss/ΔE of several runs (e.g. δ-LES-SPH and LES-SPH), the tank elevation of the first
     (dashed) and, with ``ballistic``, the 1D inelastic model's step curve (Fig. 8)."""
     runs = _as_runs(runs)
     _set_labels(runs, labels)
     fig = _new_figure((7.0, 4.2))
-    _, info = _ediss_axes(fig, runs, "compare", tmin, tmax, parse_times(times), ballistic, ballistic_gravity)
+    _, info = _ediss_axes(fig, runs, "compare", tmin, tmax, parse_times(times), ballistic, ballistic_gravity,
+                          energies)
     info["labels"] = [r.label for r in runs]
     info["out"] = _save(fig, out, dpi, title)
     return info
