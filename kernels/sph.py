@@ -45,7 +45,7 @@ class SPHParams:
     ale_sun: int  # 1: add −ρ_i u_i Σ δu_ji·∇W V_j (Sun et al. 2019), spec §2.6
     shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)
     wall_contact: int  # 1: the contact spring of boundary.wall_contact_acceleration acts within Δr/4 of a wall
-    wall_tension: int  # 1: fluid–dummy pressure pairs may attract (p_i + p_w < 0); 0: clamped at 0
+    wall_tension: int  # 1: fluid–dummy pressure pairs may attract; 0: a pair in tension drops out (kernels/rhs.py)
     scheme: int  # SCHEME_DELTA_LES or SCHEME_LES_SPH
     lambda_fs: float  # λ ≤ this: free surface (Marrone 2010)
     lambda_int: float  # λ > this: interior

@@ -114,6 +114,13 @@ def _finite_pair(t, E, name="E"):
     return t[m], E[m]
 
 
+def _sorted_pair(t, E):
+    """The finite samples of (t, E) in time order (stable, so equal times keep their order)."""
+    t, E = _finite_pair(t, E)
+    order = np.argsort(t, kind="stable")
+    return t[order], E[order]
+
+
 def _trapz(y, x):
     y = np.asarray(y, float)
     x = np.asarray(x, float)
@@ -280,15 +287,13 @@ def rate_per_period(t, E, T, t_start: float = 0.0) -> Dict[str, Any]:
     Raises AnalysisError if T ≤ 0, fewer than 3 samples or no complete period.
     Std values are NaN when fewer than two windows exist.
     """
-    t, E = _finite_pair(t, E)
+    t, E = _sorted_pair(t, E)
     if T is None or not (float(T) > 0.0):
         raise AnalysisError(
             f"per-period rates need a motion period T > 0 (got T = {T})")
     T = float(T)
     if t.size < 3:
         raise AnalysisError(f"too few samples for a regression: {t.size} (need at least 3)")
-    order = np.argsort(t, kind="stable")
-    t, E = t[order], E[order]
     ps, pr, psec, pc = _windows_slopes(t, E, T, float(t_start))
     if pr.size == 0:
         raise AnalysisError(
@@ -413,11 +418,9 @@ def detect_impacts(t, E, T: Optional[float] = None, *,
 
     Returns [] if no event passes (e.g. a pure ramp).  Needs ≥ 3 samples.
     """
-    t, E = _finite_pair(t, E)
+    t, E = _sorted_pair(t, E)
     if t.size < 3:
         raise AnalysisError(f"too few samples for impact detection: {t.size} (need at least 3)")
-    order = np.argsort(t, kind="stable")
-    t, E = t[order], E[order]
     span = float(t[-1] - t[0])
     if not span > 0:
         raise AnalysisError("impact detection needs at least two distinct times")
@@ -504,9 +507,7 @@ def semi_period_peaks(t, E, T: float, window: Optional[float] = None) -> List[Di
     finds the peak "just before the tank reaches its extremal value"), the peak power, and the energy dissipated
     over the half period dE = E(kT/2) − E((k+1)T/2) (positive for a loss). Returns [] for a record shorter than
     a half period."""
-    t, E = _finite_pair(t, E)
-    order = np.argsort(t, kind="stable")
-    t, E = t[order], E[order]
+    t, E = _sorted_pair(t, E)
     if not (T and T > 0) or t.size < 3:
         raise AnalysisError("semi-period peaks need the period T and at least 3 samples")
     w = _power_window(t, T, window if window else None)
@@ -537,9 +538,7 @@ def first_burst(t, E, T: Optional[float] = None, window: Optional[float] = None,
     P_s after t_onset (t_peak, P_peak). For a sharp step this is where the step's triangle crosses P̄, i.e.
     before the step by window·(1 − P̄/P_peak) at most. Raises AnalysisError when P̄ ≤ 0 (nothing dissipated) or
     P_s never exceeds frac·P̄."""
-    t, E = _finite_pair(t, E)
-    order = np.argsort(t, kind="stable")
-    t, E = t[order], E[order]
+    t, E = _sorted_pair(t, E)
     if t.size < 3 or not t[-1] > t[0]:
         raise AnalysisError("the first burst needs at least 3 samples over a positive span")
     P_mean = float(E[0] - E[-1]) / float(t[-1] - t[0])

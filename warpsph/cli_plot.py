@@ -16,8 +16,8 @@ __all__ = ["register", "cmd_plot"]
 
 # python option name -> command-line flag (for messages)
 FLAGS = {"times": "--times", "tmin": "--tmin", "tmax": "--tmax", "ballistic": "--ballistic",
-         "ballistic_gravity": "--ballistic-gravity", "energies": "--energies", "smooth": "--smooth", "t_start": "--t-start",
-         "labels": "--labels", "vmin": "--vmin", "vmax": "--vmax", "cmap": "--cmap", "parts": "--no-parts",
+         "ballistic_gravity": "--ballistic-gravity", "energies": "--energies", "smooth": "--smooth",
+         "t_start": "--t-start", "labels": "--labels", "vmin": "--vmin", "vmax": "--vmax", "cmap": "--cmap", "parts": "--no-parts",
          "title": "--title", "dpi": "--dpi"}
 
 

@@ -396,7 +396,7 @@ _COLORS = ["k", "tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", 
 def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravity, energies=False):
     # energies: E_diss from the energies, eq. (28), instead of the sum of the dissipative powers (42). They differ
     # by the closure residual ε, i.e. by what the time integration itself takes out (les-sph across its impacts)
-    name = "E_diss_28" if energies else "E_diss"
+    name, lab = ("E_diss_28", "E_diss (28)") if energies else ("E_diss", "E_diss")
     ax = fig.add_subplot(1, 1, 1)
     info = {"runs": [r.path for r in runs]}
     t_end = 0.0
@@ -405,7 +405,6 @@ def _ediss_axes(fig, runs, figure, tmin, tmax, times, ballistic, ballistic_gravi
         x, xl = r.time()
         m = _window(r, x, tmin, tmax)
         E, unit = r.energy(r.get(name, figure))
-        lab = "E_diss (28)" if energies else "E_diss"
         ax.plot(x[m], E[m], ls=_STYLES[k % len(_STYLES)], color=_COLORS[k % len(_COLORS)], lw=1.4,
                 label=f"{lab}, {r.label}" if len(runs) > 1 else lab)
         t_end = max(t_end, float(r.series["t"][m][-1]))
