@@ -19,8 +19,34 @@ from .sph import SCHEME_LES_SPH, SPHParams, safe_inverse, strain_norm, sym_min_e
 wp.set_module_options({"enable_backward": False})
 
 
-@wp.kernel
-def renormalised_gradients(
+@wp.struct
+class GradSums:
+    """The neighbour sums of pass 1 for one fluid particle (or one lane's share; kernels combine lanes)."""
+
+    Lm: wp.mat22  # Σ (r_j − r_i) ⊗ ∇W V_j
+    grho: wp.vec2  # Σ (ρ_j − ρ_i) ∇W V_j
+    gu: wp.mat22  # Σ (u_j − u_i) ⊗ ∇W V_j
+    gsum: wp.vec2  # Σ ∇W V_j
+    ssum: wp.vec2  # Σ [1 + R (W/W(Δr))^n] ∇W V_j
+    umax: float  # max_{j∈F} |u_ij|
+    nn: int  # neighbours
+
+
+@wp.func
+def grad_sums_add(a: GradSums, b: GradSums) -> GradSums:
+    r = GradSums()
+    r.Lm = a.Lm + b.Lm
+    r.grho = a.grho + b.grho
+    r.gu = a.gu + b.gu
+    r.gsum = a.gsum + b.gsum
+    r.ssum = a.ssum + b.ssum
+    r.umax = wp.max(a.umax, b.umax)
+    r.nn = a.nn + b.nn
+    return r
+
+
+@wp.func
+def gradient_gather(
     prm: SPHParams,
     grid: wp.uint64,
     x: wp.array(dtype=wp.vec2),
@@ -28,7 +54,57 @@ def renormalised_gradients(
     rho: wp.array(dtype=float),
     vol: wp.array(dtype=float),
     wall_mirror: wp.array(dtype=wp.mat22),
-    # outputs (fluid-sized)
+    i: int,
+    lane: int,
+    n_lanes: int,
+) -> GradSums:
+    """The sums of pass 1 over the neighbour candidates of this lane (candidate k: lane k mod n_lanes)."""
+    xi = x[i]
+    ui = u[i]
+    rhoi = rho[i]
+    a = GradSums()
+    a.Lm = wp.mat22(0.0)
+    a.grho = wp.vec2(0.0, 0.0)
+    a.gu = wp.mat22(0.0)
+    a.gsum = wp.vec2(0.0, 0.0)
+    a.ssum = wp.vec2(0.0, 0.0)
+    a.umax = float(0.0)
+    a.nn = int(0)
+    slot = int(0)
+    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
+        mine = slot == lane
+        slot += 1
+        if slot == n_lanes:
+            slot = 0
+        if not mine or j == i:
+            continue
+        rij = xi - x[j]
+        r = wp.length(rij)
+        if r >= prm.support or r <= 0.0:
+            continue
+        G = wendland_grad(rij, r, prm.h, prm.alpha)
+        vj = vol[j]
+        uj = u[j]
+        if j < prm.n_fluid:
+            a.umax = wp.max(a.umax, wp.length(ui - uj))
+        else:
+            uj = wall_mirror[j - prm.n_fluid] * uj  # velocity seen by ∇u at the wall (cap: fluid only, spec §2.6)
+        a.Lm += wp.outer(-rij, G) * vj
+        a.grho += (rho[j] - rhoi) * vj * G
+        a.gu += wp.outer(uj - ui, G) * vj
+        a.gsum += vj * G
+        wr = wendland_w(r, prm.h, prm.alpha) / prm.w_dr
+        a.ssum += (1.0 + prm.shift_R * wp.pow(wr, prm.shift_n)) * vj * G
+        a.nn += 1
+    return a
+
+
+@wp.func
+def gradient_finish(
+    prm: SPHParams,
+    i: int,
+    a: GradSums,
+    rho: wp.array(dtype=float),
     lam_out: wp.array(dtype=float),
     normal_out: wp.array(dtype=wp.vec2),
     grad_rho_out: wp.array(dtype=wp.vec2),
@@ -41,38 +117,12 @@ def renormalised_gradients(
     uij_max_out: wp.array(dtype=float),
     n_neigh_out: wp.array(dtype=int),
 ):
-    i = wp.tid()
-    xi = x[i]
-    ui = u[i]
+    """From the sums of particle i: λ_i, L_i^-1 and everything of pass 1 that depends on them."""
     rhoi = rho[i]
-    Lm = wp.mat22(0.0)
-    grho = wp.vec2(0.0, 0.0)
-    gu = wp.mat22(0.0)
-    gsum = wp.vec2(0.0, 0.0)
-    ssum = wp.vec2(0.0, 0.0)
-    umax = float(0.0)
-    nn = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
-        if j == i:
-            continue
-        rij = xi - x[j]
-        r = wp.length(rij)
-        if r >= prm.support or r <= 0.0:
-            continue
-        G = wendland_grad(rij, r, prm.h, prm.alpha)
-        vj = vol[j]
-        uj = u[j]
-        if j < prm.n_fluid:
-            umax = wp.max(umax, wp.length(ui - uj))
-        else:
-            uj = wall_mirror[j - prm.n_fluid] * uj  # velocity seen by ∇u at the wall (cap: fluid only, spec §2.6)
-        Lm += wp.outer(-rij, G) * vj
-        grho += (rho[j] - rhoi) * vj * G
-        gu += wp.outer(uj - ui, G) * vj
-        gsum += vj * G
-        wr = wendland_w(r, prm.h, prm.alpha) / prm.w_dr
-        ssum += (1.0 + prm.shift_R * wp.pow(wr, prm.shift_n)) * vj * G
-        nn += 1
+    Lm = a.Lm
+    grho = a.grho
+    gu = a.gu
+    gsum = a.gsum
     lam = sym_min_eig(Lm)
     Linv = safe_inverse(Lm, lam, prm.lambda_sing)
     if prm.scheme != SCHEME_LES_SPH:
@@ -106,6 +156,80 @@ def renormalised_gradients(
     nu_delta_out[i] = nud
     tau_out[i] = tau
     vort_out[i] = gu[1, 0] - gu[0, 1]
-    shift_sum_out[i] = ssum
-    uij_max_out[i] = umax
-    n_neigh_out[i] = nn
+    shift_sum_out[i] = a.ssum
+    uij_max_out[i] = a.umax
+    n_neigh_out[i] = a.nn
+
+
+@wp.kernel
+def renormalised_gradients(
+    prm: SPHParams,
+    grid: wp.uint64,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
+    wall_mirror: wp.array(dtype=wp.mat22),
+    # outputs (fluid-sized)
+    lam_out: wp.array(dtype=float),
+    normal_out: wp.array(dtype=wp.vec2),
+    grad_rho_out: wp.array(dtype=wp.vec2),
+    grad_u_out: wp.array(dtype=wp.mat22),
+    mu_t_out: wp.array(dtype=float),
+    nu_delta_out: wp.array(dtype=float),
+    tau_out: wp.array(dtype=wp.mat22),
+    vort_out: wp.array(dtype=float),
+    shift_sum_out: wp.array(dtype=wp.vec2),
+    uij_max_out: wp.array(dtype=float),
+    n_neigh_out: wp.array(dtype=int),
+):
+    """Pass 1, one thread per fluid particle."""
+    i = wp.tid()
+    a = gradient_gather(prm, grid, x, u, rho, vol, wall_mirror, i, 0, 1)
+    gradient_finish(prm, i, a, rho, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out, vort_out,
+                    shift_sum_out, uij_max_out, n_neigh_out)
+
+
+@wp.kernel
+def gradients_lanes(
+    prm: SPHParams,
+    grid: wp.uint64,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
+    wall_mirror: wp.array(dtype=wp.mat22),
+    n_lanes: int,
+    part: wp.array(dtype=GradSums),
+):
+    """Pass 1 split over n_lanes threads per particle (launch dim (n_fluid, n_lanes)), as kernels/rhs.py."""
+    i, lane = wp.tid()
+    part[i * n_lanes + lane] = gradient_gather(prm, grid, x, u, rho, vol, wall_mirror, i, lane, n_lanes)
+
+
+@wp.kernel
+def gradients_combine(
+    prm: SPHParams,
+    part: wp.array(dtype=GradSums),
+    n_lanes: int,
+    rho: wp.array(dtype=float),
+    # outputs (fluid-sized)
+    lam_out: wp.array(dtype=float),
+    normal_out: wp.array(dtype=wp.vec2),
+    grad_rho_out: wp.array(dtype=wp.vec2),
+    grad_u_out: wp.array(dtype=wp.mat22),
+    mu_t_out: wp.array(dtype=float),
+    nu_delta_out: wp.array(dtype=float),
+    tau_out: wp.array(dtype=wp.mat22),
+    vort_out: wp.array(dtype=float),
+    shift_sum_out: wp.array(dtype=wp.vec2),
+    uij_max_out: wp.array(dtype=float),
+    n_neigh_out: wp.array(dtype=int),
+):
+    """The lanes' sums added in lane order (deterministic), then the same finish as ``renormalised_gradients``."""
+    i = wp.tid()
+    a = part[i * n_lanes]
+    for lane in range(1, n_lanes):
+        a = grad_sums_add(a, part[i * n_lanes + lane])
+    gradient_finish(prm, i, a, rho, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out, vort_out,
+                    shift_sum_out, uij_max_out, n_neigh_out)

@@ -56,8 +56,40 @@ MAX_COLUMNS = ["a_max", "nu_eff_max", "nu_delta_max", "u_max", "p_max", "neg_p_m
 N_MAX = len(MAX_COLUMNS)
 
 
-@wp.kernel
-def fluid_rhs(
+@wp.struct
+class RhsSums:
+    """The pair sums of one fluid particle (or of one lane's share of its neighbours; kernels add lanes)."""
+
+    cu_f: float  # C^u over fluid neighbours
+    cu_b: float  # C^u over dummies
+    cds: float  # C^δu (+ the transport term)
+    dd: float  # D, density diffusion
+    mp_f: wp.vec2  # M^p over fluid neighbours
+    mp_b: wp.vec2  # M^p over dummies
+    mds: wp.vec2  # M^δu (ALE pair terms)
+    flam: wp.vec2  # F^lam
+    fturb: wp.vec2  # F^turb
+    fv_b: wp.vec2  # viscous + turbulent force of the dummies (for F_y^wall)
+
+
+@wp.func
+def rhs_sums_add(a: RhsSums, b: RhsSums) -> RhsSums:
+    r = RhsSums()
+    r.cu_f = a.cu_f + b.cu_f
+    r.cu_b = a.cu_b + b.cu_b
+    r.cds = a.cds + b.cds
+    r.dd = a.dd + b.dd
+    r.mp_f = a.mp_f + b.mp_f
+    r.mp_b = a.mp_b + b.mp_b
+    r.mds = a.mds + b.mds
+    r.flam = a.flam + b.flam
+    r.fturb = a.fturb + b.fturb
+    r.fv_b = a.fv_b + b.fv_b
+    return r
+
+
+@wp.func
+def rhs_gather(
     prm: SPHParams,
     grid: wp.uint64,
     x: wp.array(dtype=wp.vec2),
@@ -65,25 +97,19 @@ def fluid_rhs(
     rho: wp.array(dtype=float),
     p: wp.array(dtype=float),
     vol: wp.array(dtype=float),
-    mass: wp.array(dtype=float),
     ds: wp.array(dtype=wp.vec2),
     grad_rho: wp.array(dtype=wp.vec2),
     mu_t: wp.array(dtype=float),
     nu_delta: wp.array(dtype=float),
     tau: wp.array(dtype=wp.mat22),
-    grad_u: wp.array(dtype=wp.mat22),
     fs: wp.array(dtype=int),
     wall_mirror: wp.array(dtype=wp.mat22),
-    kin: wp.array2d(dtype=wp.float64),
-    stage: int,
-    # outputs
-    dxdt: wp.array(dtype=wp.vec2),
-    dudt: wp.array(dtype=wp.vec2),
-    drhodt: wp.array(dtype=float),
-    sums: wp.array2d(dtype=wp.float64),
-    maxs: wp.array2d(dtype=wp.float64),
-):
-    i = wp.tid()
+    i: int,
+    lane: int,
+    n_lanes: int,
+) -> RhsSums:
+    """Every pair term of continuity and momentum for particle i, over the neighbour candidates of this lane
+    (candidate k belongs to lane k mod n_lanes; one lane: all of them, in the grid's order)."""
     nf = prm.n_fluid
     les = prm.scheme == SCHEME_LES_SPH
     xi = x[i]
@@ -99,19 +125,25 @@ def fluid_rhs(
     ale_on = prm.ale_terms == ALE_PAIR and (prm.ale_free_surface != 0 or fs[i] == 0)
     ale_t = prm.ale_terms == ALE_TRANSPORT
 
-    cu_f = float(0.0)
-    cu_b = float(0.0)
-    cds = float(0.0)
-    dd = float(0.0)
-    mp_f = wp.vec2(0.0, 0.0)
-    mp_b = wp.vec2(0.0, 0.0)
-    mds = wp.vec2(0.0, 0.0)
-    flam = wp.vec2(0.0, 0.0)
-    fturb = wp.vec2(0.0, 0.0)
-    fv_b = wp.vec2(0.0, 0.0)
+    a = RhsSums()
+    a.cu_f = float(0.0)
+    a.cu_b = float(0.0)
+    a.cds = float(0.0)
+    a.dd = float(0.0)
+    a.mp_f = wp.vec2(0.0, 0.0)
+    a.mp_b = wp.vec2(0.0, 0.0)
+    a.mds = wp.vec2(0.0, 0.0)
+    a.flam = wp.vec2(0.0, 0.0)
+    a.fturb = wp.vec2(0.0, 0.0)
+    a.fv_b = wp.vec2(0.0, 0.0)
 
+    slot = int(0)
     for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
-        if j == i:
+        mine = slot == lane
+        slot += 1
+        if slot == n_lanes:
+            slot = 0
+        if not mine or j == i:
             continue
         rij = xi - x[j]
         r = wp.length(rij)
@@ -152,21 +184,21 @@ def fluid_rhs(
             if ale_t:
                 # transport: ρ_i follows particles that move with u + δu (masses are fixed, so ρ_i V_i = m_i
                 # must keep describing the area they cover; docs/walls.md, session 4)
-                cds += continuity_velocity(rhoi, dsj - dsi, G, vj)
+                a.cds += continuity_velocity(rhoi, dsj - dsi, G, vj)
             if ale_on:
-                cds += continuity_shift(rhoi, rhoj, dsi, dsj, G, vj)
-                mds += ale_shift(rhoi, rhoj, ui, uj, dsi, dsj, G, vj)
+                a.cds += continuity_shift(rhoi, rhoj, dsi, dsj, G, vj)
+                a.mds += ale_shift(rhoi, rhoj, ui, uj, dsi, dsj, G, vj)
                 if prm.ale_sun != 0:
-                    mds += ale_sun2019(rhoi, ui, dsj - dsi, G, vj)
+                    a.mds += ale_sun2019(rhoi, ui, dsj - dsi, G, vj)
             if fluid:
                 dij = harmonic_mean(ndi, nu_delta[j])
-                dd += density_diffusion(rhoi, rhoj, gri, grad_rho[j], -rij, r2, G, vj, dij)
+                a.dd += density_diffusion(rhoi, rhoj, gri, grad_rho[j], -rij, r2, G, vj, dij)
         if fluid:
-            cu_f += c
-            mp_f += mp
+            a.cu_f += c
+            a.mp_f += mp
         else:
-            cu_b += c
-            mp_b += mp
+            a.cu_b += c
+            a.mp_b += mp
         # --- viscous and turbulent stresses. Dummies act with their mirrored velocity M_w ũ_w: no-slip −ũ_w
         # (2 u_wall − ũ_w), free-slip the normal component reversed, so the wall exerts no shear but does resist
         # the normal approach, as ghost particles do (Marrone et al. 2011). Without that normal viscous stress
@@ -192,11 +224,55 @@ def fluid_rhs(
             if fluid:
                 mt = harmonic_mean(mti, mtj)
             ft = viscous_delta(mt, uij, rij, r2, G, vj)
-        flam += fl
-        fturb += ft
+        a.flam += fl
+        a.fturb += ft
         if not fluid:
-            fv_b += fl + ft
+            a.fv_b += fl + ft
+    return a
 
+
+@wp.func
+def rhs_finish(
+    prm: SPHParams,
+    i: int,
+    a: RhsSums,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    p: wp.array(dtype=float),
+    mass: wp.array(dtype=float),
+    ds: wp.array(dtype=wp.vec2),
+    grad_rho: wp.array(dtype=wp.vec2),
+    mu_t: wp.array(dtype=float),
+    nu_delta: wp.array(dtype=float),
+    grad_u: wp.array(dtype=wp.mat22),
+    kin: wp.array2d(dtype=wp.float64),
+    stage: int,
+    dxdt: wp.array(dtype=wp.vec2),
+    dudt: wp.array(dtype=wp.vec2),
+    drhodt: wp.array(dtype=float),
+    sums: wp.array2d(dtype=wp.float64),
+    maxs: wp.array2d(dtype=wp.float64),
+):
+    """From the pair sums of particle i: dr/dt, dû/dt, dρ/dt and its energy columns and maxima."""
+    xi = x[i]
+    ui = u[i]
+    rhoi = rho[i]
+    pi = p[i]
+    dsi = ds[i]
+    gri = grad_rho[i]
+    mti = mu_t[i]
+    ndi = nu_delta[i]
+    cu_f = a.cu_f
+    cu_b = a.cu_b
+    cds = a.cds
+    dd = a.dd
+    mp_f = a.mp_f
+    mp_b = a.mp_b
+    mds = a.mds
+    flam = a.flam
+    fturb = a.fturb
+    fv_b = a.fv_b
     if prm.ale_terms == ALE_GRADIENT:
         # the ALE terms of (33) in their continuum value: −ρ div δu + div(ρδu) = δu·∇ρ for continuity and
         # div(ρu⊗δu) − ρu div δu = ρ(δu·∇)u + u(δu·∇ρ) for momentum, with the renormalised ⟨∇ρ⟩^L and ∇u of
@@ -266,3 +342,96 @@ def fluid_rhs(
     gaps = wall_gaps(prm, xi)
     pen = -wp.min(wp.min(gaps[0], gaps[1]), wp.min(gaps[2], gaps[3])) / prm.dr
     maxs[MAX_PEN, i] = wp.float64(pen)
+
+
+@wp.kernel
+def fluid_rhs(
+    prm: SPHParams,
+    grid: wp.uint64,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    p: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
+    mass: wp.array(dtype=float),
+    ds: wp.array(dtype=wp.vec2),
+    grad_rho: wp.array(dtype=wp.vec2),
+    mu_t: wp.array(dtype=float),
+    nu_delta: wp.array(dtype=float),
+    tau: wp.array(dtype=wp.mat22),
+    grad_u: wp.array(dtype=wp.mat22),
+    fs: wp.array(dtype=int),
+    wall_mirror: wp.array(dtype=wp.mat22),
+    kin: wp.array2d(dtype=wp.float64),
+    stage: int,
+    # outputs
+    dxdt: wp.array(dtype=wp.vec2),
+    dudt: wp.array(dtype=wp.vec2),
+    drhodt: wp.array(dtype=float),
+    sums: wp.array2d(dtype=wp.float64),
+    maxs: wp.array2d(dtype=wp.float64),
+):
+    """Pass 2, one thread per fluid particle."""
+    i = wp.tid()
+    a = rhs_gather(prm, grid, x, u, rho, p, vol, ds, grad_rho, mu_t, nu_delta, tau, fs, wall_mirror, i, 0, 1)
+    rhs_finish(prm, i, a, x, u, rho, p, mass, ds, grad_rho, mu_t, nu_delta, grad_u, kin, stage, dxdt, dudt, drhodt,
+               sums, maxs)
+
+
+@wp.kernel
+def fluid_rhs_lanes(
+    prm: SPHParams,
+    grid: wp.uint64,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    p: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
+    ds: wp.array(dtype=wp.vec2),
+    grad_rho: wp.array(dtype=wp.vec2),
+    mu_t: wp.array(dtype=float),
+    nu_delta: wp.array(dtype=float),
+    tau: wp.array(dtype=wp.mat22),
+    fs: wp.array(dtype=int),
+    wall_mirror: wp.array(dtype=wp.mat22),
+    n_lanes: int,
+    part: wp.array(dtype=RhsSums),
+):
+    """Pass 2 split over n_lanes threads per particle (launch dim (n_fluid, n_lanes)): at small N one thread per
+    particle leaves the GPU mostly idle while each walks ~45 neighbours in series (docs/performance.md)."""
+    i, lane = wp.tid()
+    part[i * n_lanes + lane] = rhs_gather(prm, grid, x, u, rho, p, vol, ds, grad_rho, mu_t, nu_delta, tau, fs,
+                                          wall_mirror, i, lane, n_lanes)
+
+
+@wp.kernel
+def fluid_rhs_combine(
+    prm: SPHParams,
+    part: wp.array(dtype=RhsSums),
+    n_lanes: int,
+    x: wp.array(dtype=wp.vec2),
+    u: wp.array(dtype=wp.vec2),
+    rho: wp.array(dtype=float),
+    p: wp.array(dtype=float),
+    mass: wp.array(dtype=float),
+    ds: wp.array(dtype=wp.vec2),
+    grad_rho: wp.array(dtype=wp.vec2),
+    mu_t: wp.array(dtype=float),
+    nu_delta: wp.array(dtype=float),
+    grad_u: wp.array(dtype=wp.mat22),
+    kin: wp.array2d(dtype=wp.float64),
+    stage: int,
+    # outputs
+    dxdt: wp.array(dtype=wp.vec2),
+    dudt: wp.array(dtype=wp.vec2),
+    drhodt: wp.array(dtype=float),
+    sums: wp.array2d(dtype=wp.float64),
+    maxs: wp.array2d(dtype=wp.float64),
+):
+    """The lanes' pair sums added in lane order (deterministic), then the same finish as ``fluid_rhs``."""
+    i = wp.tid()
+    a = part[i * n_lanes]
+    for lane in range(1, n_lanes):
+        a = rhs_sums_add(a, part[i * n_lanes + lane])
+    rhs_finish(prm, i, a, x, u, rho, p, mass, ds, grad_rho, mu_t, nu_delta, grad_u, kin, stage, dxdt, dudt, drhodt,
+               sums, maxs)

@@ -389,6 +389,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
         "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
+        "neighbour_lanes": _Key(_Num(integer=True, ge=0, le=32), 0),  # 0: auto (warpsph/solver.py)
     },
     "motion": {
         "kind": _Key(_Enum("harmonic", "none", "constant", "table"), "harmonic"),
@@ -516,6 +517,7 @@ class Numerics:
     lsingular: float
     wall_tolerance: float
     reorder_every: int = 100
+    neighbour_lanes: int = 0
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from warpsph.kernels import (boundary, free_surface, gradients, integrate, motio
                              rhs, shifting, sph)
 from warpsph.kernels.integrate import N_ROW, N_WORK, ROW_COLUMNS
 
-__all__ = ["SolverDeltaLES", "RK4_B", "RK4_C"]
+__all__ = ["SolverDeltaLES", "RK4_B", "RK4_C", "neighbour_lanes"]
 
 RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)  # weights
 RK4_C = (0.0, 0.5, 0.5, 1.0)  # stage times
@@ -55,6 +55,25 @@ class _Reducer:
 
 
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
+
+LANE_THREADS = 1 << 18  # auto lanes: threads the two neighbour passes aim for on a GPU (docs/performance.md)
+MAX_LANES = 8
+
+
+def neighbour_lanes(requested, n_fluid, device):
+    """Threads per fluid particle in the neighbour passes: `requested` if > 0; else (auto) 1 on the CPU and,
+    on a GPU, the smallest power of two that gives the passes LANE_THREADS threads, at most MAX_LANES.
+
+    One thread per particle walks its ~45 neighbours in series; below ~10^5 particles that leaves most of a
+    GPU idle, so the work of one particle is split over several threads (kernels/rhs.py, fluid_rhs_lanes)."""
+    if requested > 0:
+        return int(requested)
+    if not wp.get_device(device).is_cuda:
+        return 1
+    k = 1
+    while k < MAX_LANES and n_fluid * k < LANE_THREADS:
+        k *= 2
+    return k
 
 
 class SolverDeltaLES:
@@ -137,6 +156,12 @@ class SolverDeltaLES:
                                                                            z(nf, float), z(nf, int))
             self.ncx = int(math.ceil(L / self.prm.dr)) + 3  # Δr bins per row (kernels/reorder.py)
         self.graph_reorder = None
+        # neighbour lanes: threads per fluid particle in the two neighbour passes (kernels/rhs.py); each lane
+        # writes its share of the pair sums into part_*, a combine kernel adds them in lane order
+        self.lanes = neighbour_lanes(case.numerics.neighbour_lanes, nf, dev)
+        if self.lanes > 1:
+            self.part_grad = wp.zeros(nf * self.lanes, dtype=gradients.GradSums, device=dev)
+            self.part_rhs = wp.zeros(nf * self.lanes, dtype=rhs.RhsSums, device=dev)
 
     # ------------------------------------------------------------------ right-hand side of one stage
     def _rhs(self, x, u, rho, mass, t, s):
@@ -151,20 +176,35 @@ class SolverDeltaLES:
                       inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.wall_image, self.kin, s])
         else:
             wp.launch(boundary.dummy_wall_update, nb, inputs=[prm, gid, x, u, rho, self.p, self.kin, s])
-        wp.launch(gradients.renormalised_gradients, nf,
-                  inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror],
-                  outputs=[self.lam, self.normal, self.grad_rho, self.grad_u, self.mu_t, self.nu_delta, self.tau,
-                           self.vort, self.shift_sum, self.uij_max, self.n_neigh])
+        grad_out = [self.lam, self.normal, self.grad_rho, self.grad_u, self.mu_t, self.nu_delta, self.tau, self.vort,
+                    self.shift_sum, self.uij_max, self.n_neigh]
+        K = self.lanes
+        if K > 1:
+            wp.launch(gradients.gradients_lanes, (nf, K),
+                      inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror, K, self.part_grad])
+            wp.launch(gradients.gradients_combine, nf, inputs=[prm, self.part_grad, K, rho], outputs=grad_out)
+        else:
+            wp.launch(gradients.renormalised_gradients, nf,
+                      inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror], outputs=grad_out)
         if s == 0:  # free-surface flags: once per step, frozen for the other stages (spec §2.7 item 6)
             wp.launch(free_surface.detect_free_surface, nf, inputs=[prm, gid, x, self.lam, self.normal, self.fs_raw])
             wp.launch(free_surface.mark_vicinity, nf, inputs=[prm, gid, x, self.fs_raw, self.fs])
             wp.launch(shifting.freeze_shift_mask, nf, inputs=[prm, self.lam, self.fs, self.n_neigh, self.shift_off])
         wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.normal, self.fs, self.shift_off, self.shift_sum,
                                                            self.uij_max, self.ds])
-        wp.launch(rhs.fluid_rhs, nf,
-                  inputs=[prm, gid, x, u, rho, self.p, self.vol, mass, self.ds, self.grad_rho, self.mu_t,
-                          self.nu_delta, self.tau, self.grad_u, self.fs, self.model.wall_mirror, self.kin, s],
-                  outputs=[self.kx, self.ku, self.kr, self.sums, self.maxs])
+        rhs_out = [self.kx, self.ku, self.kr, self.sums, self.maxs]
+        if K > 1:
+            wp.launch(rhs.fluid_rhs_lanes, (nf, K),
+                      inputs=[prm, gid, x, u, rho, self.p, self.vol, self.ds, self.grad_rho, self.mu_t, self.nu_delta,
+                              self.tau, self.fs, self.model.wall_mirror, K, self.part_rhs])
+            wp.launch(rhs.fluid_rhs_combine, nf,
+                      inputs=[prm, self.part_rhs, K, x, u, rho, self.p, mass, self.ds, self.grad_rho, self.mu_t,
+                              self.nu_delta, self.grad_u, self.kin, s], outputs=rhs_out)
+        else:
+            wp.launch(rhs.fluid_rhs, nf,
+                      inputs=[prm, gid, x, u, rho, self.p, self.vol, mass, self.ds, self.grad_rho, self.mu_t,
+                              self.nu_delta, self.tau, self.grad_u, self.fs, self.model.wall_mirror, self.kin, s],
+                      outputs=rhs_out)
         self.red_sum(self.stage_sum, s)
         self.red_max(self.stage_max, s)
 

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Fourteenth GPU batch (session 6; issues 6, 7, 8). One process at a time (two side by side lose 20–30 %,
+# docs/performance.md). PARTS picks, in this order (default "bench les"):
+#   bench  tools/bench.py with the neighbour passes split over 1, 2, 4, 8 threads per particle
+#          (numerics.neighbour_lanes) at N = 50, 100, 200 (lattice and reordered order) and 1, 2, 4 at N = 400, 800;
+#          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
+#          warm machine (LANES overrides it);
+#   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once with the default walls and once with
+#          numerics.wall_tension = false (issue 6: cavitation, the flat roof impact, E_diss over 4 T), WLES s each;
+#   ens    the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another for at most
+#          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); ENS_DIR
+#          (a dir holding table1.tgz.part* from an earlier call) resumes it.
+# Every run is packed as NAME.tgz.partNN pieces of at most 15 MiB (the device returns at most 8 files of 16 MiB);
+# at home: cat NAME.tgz.part* | tar xz.
+set -u
+export PYTHONUNBUFFERED=1
+L="$OUT/batch.log"
+PARTS=${PARTS:-bench les}
+NLES=${NLES:-100}
+pack() {  # pack NAME FILES...: NAME.tgz.part00, part01, ... in $OUT, then remove the files
+  local name=$1; shift
+  (cd "$OUT" && tar czf - "$@" | split -b 15M -d - "$name.tgz.part" && rm -rf "$@")
+}
+lanes() { if [ -n "${LANES:-}" ]; then echo "$LANES"; elif [ -f /tmp/warpsph_lanes100 ]; then cat /tmp/warpsph_lanes100; else echo 0; fi; }
+for part in $PARTS; do
+  echo "=== $part $(date -u +%FT%TZ)" >> "$L"
+  case $part in
+    bench)
+      python3 tools/bench.py --device cuda:0 --N 50 100 200 --steps 30 --lanes 1 2 4 8 --order lattice reordered \
+        --json "$OUT"/bench_small.json >> "$L" 2>&1
+      python3 tools/bench.py --device cuda:0 --N 400 800 --steps 20 --lanes 1 2 4 --json "$OUT"/bench_large.json \
+        >> "$L" 2>&1
+      python3 - "$OUT"/bench_small.json > /tmp/warpsph_lanes100 <<'EOF'
+import json, sys
+rows = [r for r in json.load(open(sys.argv[1])) if r["N"] == 100 and r["order"] == "reordered"]
+print(min(rows, key=lambda r: r["ms_per_step"])["lanes"])
+EOF
+      echo "lanes chosen for N = 100: $(cat /tmp/warpsph_lanes100)" >> "$L" ;;
+    les)
+      K=$(lanes)
+      for v in default notension; do
+        S=""; [ $v = notension ] && S="--set numerics.wall_tension=false"
+        mkdir -p "$OUT/les_$v"
+        python3 tools/heave_validation.py --N $NLES --periods "${PLES:-4}" --set numerics.scheme=les-sph \
+          --set numerics.neighbour_lanes=$K --set output.snapshot_every=0.05 --set 'output.fields=["x","p"]' \
+          --set output.series_every=4 $S --out "$OUT/les_$v" --wall-limit "${WLES:-200}" >> "$L" 2>&1
+        pack les_$v les_$v
+      done ;;
+    ens)
+      K=$(lanes)
+      if [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C "$OUT"; fi
+      timeout -s INT "${WENS:-480}" python3 -m warpsph study ensemble heave_tank --N 100 --realisations 10 \
+        --noise 0.01 --periods 8 --set output.series_every=64 --set output.snapshot_every=4 \
+        --set 'output.fields=["x"]' --set numerics.neighbour_lanes=$K --out "$OUT"/table1 >> "$L" 2>&1
+      pack table1 table1 ;;
+  esac
+done
+grep -E "^=== |lanes chosen|^# heave|: (complete|interrupted|failed)|^\| [0-9]" "$L"
+ls -la "$OUT"
