@@ -8,8 +8,8 @@
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once with the default walls and once with
 #          numerics.wall_tension = false (issue 6: cavitation, the flat roof impact, E_diss over 4 T), WLES s each;
 #   ens    the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another for at most
-#          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); ENS_DIR
-#          (a dir holding table1.tgz.part* from an earlier call) resumes it.
+#          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); it resumes
+#          in place on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
 # Every run is packed as NAME.tgz.partNN pieces of at most 15 MiB (the device returns at most 8 files of 16 MiB);
 # at home: cat NAME.tgz.part* | tar xz.
 set -u
@@ -47,12 +47,14 @@ EOF
         pack les_$v les_$v
       done ;;
     ens)
-      K=$(lanes)
-      if [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C "$OUT"; fi
+      # the study lives in /tmp/ens on the device (kept while the machine stays warm, so back-to-back calls resume
+      # it in place); a copy is packed into $OUT at the end of every call
+      K=$(lanes); D=/tmp/ens; mkdir -p $D
+      if [ ! -d $D/table1 ] && [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C $D; fi
       timeout -s INT "${WENS:-480}" python3 -m warpsph study ensemble heave_tank --N 100 --realisations 10 \
         --noise 0.01 --periods 8 --set output.series_every=64 --set output.snapshot_every=4 \
-        --set 'output.fields=["x"]' --set numerics.neighbour_lanes=$K --out "$OUT"/table1 >> "$L" 2>&1
-      pack table1 table1 ;;
+        --set 'output.fields=["x"]' --set numerics.neighbour_lanes=$K --out $D/table1 >> "$L" 2>&1
+      (cd $D && tar czf - table1 | split -b 15M -d - "$OUT/table1.tgz.part") ;;
   esac
 done
 grep -E "^=== |lanes chosen|^# heave|: (complete|interrupted|failed)|^\| [0-9]" "$L"
