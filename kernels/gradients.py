@@ -14,6 +14,7 @@ Where λ_min(L_i) < λ_sing, L_i^-1 := I (splashes; the choice is not in the pap
 """
 import warp as wp
 
+from .neighbors import lane_query
 from .sph import SCHEME_LES_SPH, SPHParams, safe_inverse, strain_norm, sym_min_eig, wendland_grad, wendland_w
 
 wp.set_module_options({"enable_backward": False})
@@ -58,7 +59,7 @@ def gradient_gather(
     lane: int,
     n_lanes: int,
 ) -> GradSums:
-    """The sums of pass 1 over the neighbour candidates of this lane (candidate k: lane k mod n_lanes)."""
+    """The sums of pass 1 over the neighbours in this lane's cells (kernels/neighbors.py lane_query)."""
     xi = x[i]
     ui = u[i]
     rhoi = rho[i]
@@ -70,13 +71,9 @@ def gradient_gather(
     a.ssum = wp.vec2(0.0, 0.0)
     a.umax = float(0.0)
     a.nn = int(0)
-    slot = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
-        mine = slot == lane
-        slot += 1
-        if slot == n_lanes:
-            slot = 0
-        if not mine or j == i:
+    qp, qr = lane_query(prm, xi, lane, n_lanes)
+    for j in wp.hash_grid_query(grid, qp, qr):
+        if j == i:
             continue
         rij = xi - x[j]
         r = wp.length(rij)

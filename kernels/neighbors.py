@@ -1,9 +1,34 @@
-"""Neighbour search support: HashGrid points and the bare neighbour-count kernel (benchmark ceiling, tests)."""
+"""Neighbour search support: HashGrid points, the query of one neighbour lane, and the bare neighbour-count kernel
+(benchmark ceiling, tests).
+
+The grid's cells are one support (2h) wide, so the neighbours of i lie in the 3 × 3 cells around i's cell. A
+neighbour pass walks them in one thread (one lane), or in LANES_2D = 9 threads, lane l taking cell offset
+(l mod 3 − 1, l div 3 − 1) alone: the walk over the ~144 candidates of 9 cells is a serial chain of dependent
+loads (point id, then position), ~40 µs per launch whatever the particle count below ~10^5 (docs/performance.md),
+and a lane walks one ninth of it."""
 import warp as wp
 
 from .sph import SPHParams
 
 wp.set_module_options({"enable_backward": False})
+
+
+LANES_2D = wp.constant(9)
+
+
+@wp.func
+def lane_query(prm: SPHParams, xi: wp.vec2, lane: int, n_lanes: int):
+    """Point and radius of the grid query of `lane` for a particle at xi: with one lane the whole support; with
+    LANES_2D lanes, radius 0 at the centre of one of the 3 × 3 cells, so the query visits that cell only. The
+    centre cell is found as HashGrid finds it (floor(x · (1/cell)) in float32), and the query point sits half a
+    cell inside the target, so every cell is visited by exactly one lane."""
+    if n_lanes == 1:
+        return wp.vec3(xi[0], xi[1], 0.0), prm.support
+    c = prm.support
+    inv = 1.0 / c
+    cx = wp.floor(xi[0] * inv) + float(lane % 3 - 1)
+    cy = wp.floor(xi[1] * inv) + float(lane / 3 - 1)
+    return wp.vec3((cx + 0.5) * c, (cy + 0.5) * c, 0.0), 0.0
 
 
 @wp.kernel

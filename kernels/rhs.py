@@ -14,6 +14,7 @@ from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan
                        viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
+from .neighbors import lane_query
 from .sph import (ALE_GRADIENT, ALE_PAIR, ALE_TRANSPORT, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps,
                   wendland_grad)
 
@@ -109,7 +110,7 @@ def rhs_gather(
     n_lanes: int,
 ) -> RhsSums:
     """Every pair term of continuity and momentum for particle i, over the neighbour candidates of this lane
-    (candidate k belongs to lane k mod n_lanes; one lane: all of them, in the grid's order)."""
+    (kernels/neighbors.py lane_query: one lane, the whole support; LANES_2D lanes, one cell each)."""
     nf = prm.n_fluid
     les = prm.scheme == SCHEME_LES_SPH
     xi = x[i]
@@ -137,13 +138,9 @@ def rhs_gather(
     a.fturb = wp.vec2(0.0, 0.0)
     a.fv_b = wp.vec2(0.0, 0.0)
 
-    slot = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
-        mine = slot == lane
-        slot += 1
-        if slot == n_lanes:
-            slot = 0
-        if not mine or j == i:
+    qp, qr = lane_query(prm, xi, lane, n_lanes)
+    for j in wp.hash_grid_query(grid, qp, qr):
+        if j == i:
             continue
         rij = xi - x[j]
         r = wp.length(rij)

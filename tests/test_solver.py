@@ -28,10 +28,10 @@ def _run_to_end(heave_case, **ov):
     return case, derive_series(sol.read_series(), case.properties.g)
 
 
-@pytest.mark.parametrize("lanes", [0, 3])
+@pytest.mark.parametrize("lanes", [0, 9])
 def test_captured_step_is_bitwise_eager(heave_case, lanes):
     case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.reorder_every": 7,  # reorder graph too
-                         "numerics.neighbour_lanes": lanes})  # 3: the split neighbour passes and their combine
+                         "numerics.neighbour_lanes": lanes})  # 9: the split neighbour passes and their combine
     m = build_model(case, "cpu")
     a, b = State(m), State(m)
     sa, sb = SolverDeltaLES(m), SolverDeltaLES(m)
@@ -85,11 +85,13 @@ def test_reordering_by_cell_changes_the_order_only(heave_case):
 
 
 def test_neighbour_lanes_split_the_sums_only(heave_case):
-    """Splitting each particle's neighbours over K threads (numerics.neighbour_lanes, the GPU fast path at small N)
-    changes only the order of the float32 pair sums: K = 3 (uneven shares) against K = 1 over 41 steps at N = 12.
+    """Splitting each particle's neighbour walk over its 9 cells, one thread per cell (numerics.neighbour_lanes = 9,
+    the GPU fast path at small N), finds every neighbour exactly once and changes only the order of the float32 pair
+    sums: against one thread per particle over 41 steps at N = 12 (the tank's dummies at negative coordinates
+    included). Same number of neighbours per particle at every step.
     Measured 2026-12-12: positions within 2.5e-7 m, energies within 3e-7 ΔE; the bounds are ~8× and ~30× that."""
     out = {}
-    for K in (1, 3):
+    for K in (1, 9):
         case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.neighbour_lanes": K})
         m = build_model(case, "cpu")
         st = State(m)
@@ -97,8 +99,9 @@ def test_neighbour_lanes_split_the_sums_only(heave_case):
         assert sol.lanes == K
         for _ in range(41):
             sol.step(st)
-        out[K] = (st.to_numpy(), derive_series(sol.read_series(), case.properties.g))
-    (a, sa), (b, sb) = out[1], out[3]
+        out[K] = (st.to_numpy(), derive_series(sol.read_series(), case.properties.g), sol.n_neigh.numpy())
+    (a, sa, na), (b, sb, nb) = out[1], out[9]
+    assert np.array_equal(na, nb)  # the last stage's neighbour counts, slot by slot
     assert np.abs(a["x"] - b["x"]).max() < 2e-6
     assert np.abs(a["rho"] - b["rho"]).max() < 0.05  # kg/m^3, of ~1000: 5e-5 relative
     for k in ("E_K", "E_P", "E_C", "E_diss"):
@@ -113,7 +116,7 @@ def test_auto_neighbour_lanes():
     """Auto (0) is one thread per particle on the CPU; an explicit count is taken as given."""
     from warpsph.solver import neighbour_lanes
     assert neighbour_lanes(0, 30000, "cpu") == 1
-    assert neighbour_lanes(4, 30000, "cpu") == 4
+    assert neighbour_lanes(9, 30000, "cpu") == 9
 
 
 def test_les_sph_budget_closes(heave_case):

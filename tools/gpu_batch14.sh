@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Fourteenth GPU batch (session 6; issues 6, 7, 8). One process at a time (two side by side lose 20–30 %,
 # docs/performance.md). PARTS picks, in this order (default "bench les"):
-#   bench  tools/bench.py with the neighbour passes split over 1, 2, 4, 8 threads per particle
-#          (numerics.neighbour_lanes) at N = 50, 100, 200 (lattice and reordered order) and 1, 2, 4 at N = 400, 800;
+#   bench  tools/bench.py with one thread per particle and one per neighbour cell (numerics.neighbour_lanes 1, 9)
+#          at N = 50, 100, 200 (lattice and reordered order) and 400, 800;
 #          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
 #          warm machine (LANES overrides it);
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once with the default walls and once with
@@ -26,9 +26,9 @@ for part in $PARTS; do
   echo "=== $part $(date -u +%FT%TZ)" >> "$L"
   case $part in
     bench)
-      python3 tools/bench.py --device cuda:0 --N 50 100 200 --steps 30 --lanes 1 2 4 8 --order lattice reordered \
+      python3 tools/bench.py --device cuda:0 --N 50 100 200 --steps 30 --lanes 1 9 --order lattice reordered \
         --json "$OUT"/bench_small.json >> "$L" 2>&1
-      python3 tools/bench.py --device cuda:0 --N 400 800 --steps 20 --lanes 1 2 4 --json "$OUT"/bench_large.json \
+      python3 tools/bench.py --device cuda:0 --N 400 800 --steps 20 --lanes 1 9 --json "$OUT"/bench_large.json \
         >> "$L" 2>&1
       python3 - "$OUT"/bench_small.json > /tmp/warpsph_lanes100 <<'EOF'
 import json, sys
@@ -53,7 +53,7 @@ EOF
       if [ ! -d $D/table1 ] && [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C $D; fi
       timeout -s INT "${WENS:-480}" python3 -m warpsph study ensemble heave_tank --N 100 --realisations 10 \
         --noise 0.01 --periods 8 --set output.series_every=64 --set output.snapshot_every=4 \
-        --set 'output.fields=["x"]' --set numerics.neighbour_lanes=$K --out $D/table1 >> "$L" 2>&1
+        --set 'output.fields=["x"]' --out $D/table1 >> "$L" 2>&1
       (cd $D && tar czf - table1 | split -b 15M -d - "$OUT/table1.tgz.part") ;;
   esac
 done

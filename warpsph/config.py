@@ -237,6 +237,21 @@ class _Enum:
         return v
 
 
+class _IntChoice:
+    """An integer from a fixed set."""
+
+    def __init__(self, *choices: int):
+        self.choices = choices
+        self.allowed = "one of " + ", ".join(str(c) for c in choices)
+
+    def __call__(self, v: Any):
+        if _is_bool(v) or not isinstance(v, numbers.Integral):
+            raise _Bad(f"got {_typename(v)}")
+        if int(v) not in self.choices:
+            raise _Bad("")
+        return int(v)
+
+
 class _Str:
     def __init__(self, allowed: str = "a string", pattern: Optional[str] = None):
         self.allowed = allowed
@@ -389,7 +404,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
         "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
-        "neighbour_lanes": _Key(_Num(integer=True, ge=0, le=32), 0),  # 0: auto (warpsph/solver.py)
+        "neighbour_lanes": _Key(_IntChoice(0, 1, 9), 0),  # 0: auto (warpsph/solver.py)
     },
     "motion": {
         "kind": _Key(_Enum("harmonic", "none", "constant", "table"), "harmonic"),

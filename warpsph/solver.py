@@ -56,24 +56,20 @@ class _Reducer:
 
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
-LANE_THREADS = 1 << 18  # auto lanes: threads the two neighbour passes aim for on a GPU (docs/performance.md)
-MAX_LANES = 8
+LANE_MAX_FLUID = 150_000  # auto lanes: split the neighbour walk below this many fluid particles (docs/performance.md)
 
 
 def neighbour_lanes(requested, n_fluid, device):
-    """Threads per fluid particle in the neighbour passes: `requested` if > 0; else (auto) 1 on the CPU and,
-    on a GPU, the smallest power of two that gives the passes LANE_THREADS threads, at most MAX_LANES.
+    """Threads per fluid particle in the neighbour passes: `requested` if > 0 (1 or kernels.neighbors.LANES_2D);
+    else (auto) 1 on the CPU and, on a GPU, one per cell of the 3 × 3 neighbourhood below LANE_MAX_FLUID particles.
 
-    One thread per particle walks its ~45 neighbours in series; below ~10^5 particles that leaves most of a
-    GPU idle, so the work of one particle is split over several threads (kernels/rhs.py, fluid_rhs_lanes)."""
+    One thread per particle walks the ~144 candidates of its 9 cells as a serial chain of dependent loads; below
+    ~10^5 particles that chain, not the GPU's throughput, sets the time of a pass (kernels/neighbors.py)."""
     if requested > 0:
         return int(requested)
-    if not wp.get_device(device).is_cuda:
+    if not wp.get_device(device).is_cuda or n_fluid >= LANE_MAX_FLUID:
         return 1
-    k = 1
-    while k < MAX_LANES and n_fluid * k < LANE_THREADS:
-        k *= 2
-    return k
+    return int(neighbors.LANES_2D)
 
 
 class SolverDeltaLES:
