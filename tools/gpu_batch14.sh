@@ -21,7 +21,7 @@ pack() {  # pack NAME FILES...: NAME.tgz.part00, part01, ... in $OUT, then remov
   local name=$1; shift
   (cd "$OUT" && tar czf - "$@" | split -b 15M -d - "$name.tgz.part" && rm -rf "$@")
 }
-lanes() { if [ -n "${LANES:-}" ]; then echo "$LANES"; elif [ -f /tmp/warpsph_lanes100 ]; then cat /tmp/warpsph_lanes100; else echo 0; fi; }
+lanes() { if [ -n "${LANES:-}" ]; then echo "$LANES"; elif [ -f /tmp/warpsph_lanes100 ]; then cat /tmp/warpsph_lanes100; else echo 1; fi; }
 for part in $PARTS; do
   echo "=== $part $(date -u +%FT%TZ)" >> "$L"
   case $part in
@@ -53,7 +53,7 @@ EOF
       if [ ! -d $D/table1 ] && [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C $D; fi
       timeout -s INT "${WENS:-480}" python3 -m warpsph study ensemble heave_tank --N 100 --realisations 10 \
         --noise 0.01 --periods 8 --set output.series_every=64 --set output.snapshot_every=4 \
-        --set 'output.fields=["x"]' --out $D/table1 >> "$L" 2>&1
+        --set 'output.fields=["x"]' --set numerics.neighbour_lanes=$K --out $D/table1 >> "$L" 2>&1
       (cd $D && tar czf - table1 | split -b 15M -d - "$OUT/table1.tgz.part") ;;
   esac
 done
