@@ -5,8 +5,9 @@
 #          at N = 50, 100, 200 (lattice and reordered order) and 400, 800;
 #          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
 #          warm machine (LANES overrides it);
-#   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once with the default walls and once with
-#          numerics.wall_tension = false (issue 6: cavitation, the flat roof impact, E_diss over 4 T), WLES s each;
+#   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
+#          default: the default walls and numerics.wall_tension = false (issue 6: cavitation, the flat roof impact,
+#          E_diss over 4 T), WLES s each;
 #   ens    the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another for at most
 #          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); it resumes
 #          in place on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
@@ -38,8 +39,9 @@ EOF
       echo "lanes chosen for N = 100: $(cat /tmp/warpsph_lanes100)" >> "$L" ;;
     les)
       K=$(lanes)
-      for v in default notension; do
-        S=""; [ $v = notension ] && S="--set numerics.wall_tension=false"
+      IFS='|' read -ra VARS <<< "${LESV:-default:|notension:--set numerics.wall_tension=false}"
+      for vs in "${VARS[@]}"; do
+        v=${vs%%:*}; S=${vs#*:}
         mkdir -p "$OUT/les_$v"
         python3 tools/heave_validation.py --N $NLES --periods "${PLES:-4}" --set numerics.scheme=les-sph \
           --set numerics.neighbour_lanes=$K --set output.snapshot_every=0.05 --set 'output.fields=["x","p"]' \
