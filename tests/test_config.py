@@ -237,6 +237,13 @@ def test_bad_scheme():
     assert_names(e, "numerics.scheme", "'delta-sph'", "one of 'delta-les-sph', 'les-sph'")
 
 
+def test_bad_neighbour_lanes():
+    e = error_of({"numerics": {"neighbour_lanes": 4}})
+    assert_names(e, "numerics.neighbour_lanes", "4", "one of 0, 1, 9")
+    e = error_of({"numerics": {"neighbour_lanes": True}})
+    assert_names(e, "numerics.neighbour_lanes", "true", "one of 0, 1, 9")  # TOML spelling of the value
+
+
 def test_bad_wall():
     e = error_of({"numerics": {"wall": "noslip"}})
     assert_names(e, "numerics.wall", "'noslip'", "one of 'free-slip', 'no-slip'")

@@ -113,9 +113,10 @@ def test_neighbour_lanes_split_the_sums_only(heave_case):
 
 
 def test_auto_neighbour_lanes():
-    """Auto (0) is one thread per particle on the CPU; an explicit count is taken as given."""
+    """Auto (0) is one thread per particle on the CPU, even at a size where a GPU would split; an explicit count
+    is taken as given."""
     from warpsph.solver import neighbour_lanes
-    assert neighbour_lanes(0, 30000, "cpu") == 1
+    assert neighbour_lanes(0, 8000, "cpu") == 1
     assert neighbour_lanes(9, 30000, "cpu") == 9
 
 

@@ -56,12 +56,14 @@ class _Reducer:
 
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
-LANE_MAX_FLUID = 150_000  # auto lanes: split the neighbour walk below this many fluid particles (docs/performance.md)
+LANE_MAX_FLUID = 20_000  # auto lanes: split the neighbour walk below this many fluid particles (docs/performance.md:
+# H200, 2026-12-12: 9 lanes 1.05 against 1.53 ms per step at N = 50 (8 362 fluid), 1.60 against 1.55 at N = 100)
 
 
 def neighbour_lanes(requested, n_fluid, device):
     """Threads per fluid particle in the neighbour passes: `requested` if > 0 (1 or kernels.neighbors.LANES_2D);
-    else (auto) 1 on the CPU and, on a GPU, one per cell of the 3 × 3 neighbourhood below LANE_MAX_FLUID particles.
+    else (auto) 1 on the CPU and, on a GPU, one per cell of the 3 × 3 neighbourhood below LANE_MAX_FLUID particles
+    (above, the passes are throughput-bound and the lanes' extra loads and combine cost more than they save).
 
     One thread per particle walks the ~144 candidates of its 9 cells as a serial chain of dependent loads; below
     ~10^5 particles that chain, not the GPU's throughput, sets the time of a pass (kernels/neighbors.py)."""
