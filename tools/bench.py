@@ -5,6 +5,9 @@ the bare neighbour-count ceiling on the same particles, GPU memory and the share
                           [--lanes 0 1 2 4 8]
     python tools/bench.py --device cpu --N 25 50 --no-capture
 The case is the paper's heave tank at t = 0 (hydrostatic lattice); the step is graph-captured on CUDA.
+--checkpoint RUN.h5.ckpt.npz benchmarks the state of a real run instead (its case, particles, slot order and
+clock: the violent flow, with its free-surface particles and the order it has between two reorderings); --N and
+--order are then ignored.
 --order picks the particle order the steps run on:
   lattice    the initial row-major lattice order (what a run has at t = 0: the best case without reordering);
   scrambled  a random permutation of the fluid slots, the order after many periods of mixing, never reordered;
@@ -27,7 +30,7 @@ import warp as wp  # noqa: E402
 
 wp.config.log_level = wp.LOG_WARNING
 
-from warpsph.config import load_case  # noqa: E402
+from warpsph.config import case_from_dict, load_case  # noqa: E402
 from warpsph.kernels import neighbors  # noqa: E402
 from warpsph.model import build_model  # noqa: E402
 from warpsph.solver import SolverDeltaLES  # noqa: E402
@@ -50,13 +53,31 @@ def kernel_profile(sol, st, device):
     return sorted(agg.items(), key=lambda kv: -kv[1])
 
 
-def bench_one(N, device, steps, capture, order, lanes=0):
-    case = load_case(os.path.join(ROOT, "heave_tank.toml"),
-                     overrides={"numerics.N": N, "run.periods": 100.0, "numerics.neighbour_lanes": lanes})
+def checkpoint_case(path, lanes):
+    """The case and state arrays of a run's checkpoint (warpsph.simulation.write_checkpoint), with an end time far
+    enough ahead for any number of benchmark steps."""
+    ck = np.load(path)
+    data = json.loads(str(ck["case_json"]))
+    data["run"].pop("t_end", None)
+    data["run"]["periods"] = 1e6
+    data["numerics"]["neighbour_lanes"] = lanes
+    case = case_from_dict(data)
+    return case, {k[6:]: ck[k] for k in ck.files if k.startswith("state_")}
+
+
+def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None):
+    if checkpoint:
+        case, saved = checkpoint_case(checkpoint, lanes)
+        N, order = case.numerics.N, "checkpoint"
+    else:
+        case = load_case(os.path.join(ROOT, "heave_tank.toml"),
+                         overrides={"numerics.N": N, "run.periods": 100.0, "numerics.neighbour_lanes": lanes})
     with wp.ScopedDevice(device):
         m = build_model(case, device)
         st = State(m)
-        if order != "lattice":
+        if checkpoint:
+            st.load_numpy(saved)
+        elif order != "lattice":
             st.permute_fluid(np.random.default_rng(1).permutation(m.n_fluid))  # the order after mixing
         sol = SolverDeltaLES(m, ring_capacity=max(4096, steps + 10))
         every = sol.reorder_every
@@ -107,7 +128,10 @@ def bench_one(N, device, steps, capture, order, lanes=0):
              pairs_per_s=pairs_step / dt_step, rhs_evals_per_step=4, bare_count_ms=t_count * 1e3,
              ceiling_pairs_per_s=ceiling_pairs, fraction_of_ceiling=step_ceiling / dt_step, gpu_mem_used_GiB=mem,
              captured=capture, reorder_every=every,
-             reorder_ms=t_reorder * 1e3 if t_reorder is not None else None)
+             reorder_ms=t_reorder * 1e3 if t_reorder is not None else None,
+             t_over_T=float(st.t.numpy()[0]) / case.motion.period if case.motion.period else None,
+             n_free_surface=int(np.count_nonzero(sol.fs.numpy() == 1)),
+             n_vicinity=int(np.count_nonzero(sol.fs.numpy() == 2)))
     if prof is not None:
         tot = sum(v for _, v in prof)
         r["profile_ms"] = {k: v for k, v in prof}
@@ -122,6 +146,8 @@ def main(argv=None):
     p.add_argument("--steps", type=int, default=50)
     p.add_argument("--no-capture", action="store_true")
     p.add_argument("--order", nargs="+", default=["lattice"], choices=["lattice", "scrambled", "reordered"])
+    p.add_argument("--checkpoint", nargs="+", default=None, metavar="CKPT",
+                   help="benchmark the state of these run checkpoints (RUN.h5.ckpt.npz) instead of the lattice")
     p.add_argument("--lanes", type=int, nargs="+", default=[0],
                    help="threads per particle in the neighbour passes (numerics.neighbour_lanes; 0: auto)")
     p.add_argument("--profile-top", type=int, default=8, help="kernels listed per size in the profile table")
@@ -129,22 +155,25 @@ def main(argv=None):
     a = p.parse_args(argv)
     wp.init()
     rows = []
-    for N in a.N:
-        for order in a.order:
-            for lanes in a.lanes:
-                r = bench_one(N, a.device, a.steps, capture=not a.no_capture, order=order, lanes=lanes)
-                rows.append(r)
-                print(json.dumps(r), flush=True)
+    jobs = ([(None, "checkpoint", c) for c in a.checkpoint] if a.checkpoint
+            else [(N, order, None) for N in a.N for order in a.order])
+    for N, order, ck in jobs:
+        for lanes in a.lanes:
+            r = bench_one(N, a.device, a.steps, capture=not a.no_capture, order=order, lanes=lanes, checkpoint=ck)
+            rows.append(r)
+            print(json.dumps(r), flush=True)
     name = wp.get_device(a.device).name
     print(f"\ndevice: {a.device} ({name}), warp {wp.__version__}, {time.strftime('%Y-%m-%d')}")
-    print("| N | order | lanes | fluid | wall | nbrs | ms/step | particle-steps/s | pairs/s | bare count ms | ceiling fraction "
+    print("| N | order (t/T; FS, vicinity) | lanes | fluid | wall | nbrs | ms/step | particle-steps/s | pairs/s | bare count ms | ceiling fraction "
           "| reorder ms (per step) | GPU GiB |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         mem = f"{r['gpu_mem_used_GiB']:.2f}" if r["gpu_mem_used_GiB"] is not None else "-"
         ro = (f"{r['reorder_ms']:.3f} ({r['reorder_ms'] / r['reorder_every']:.4f})" if r["reorder_ms"] is not None
               else "-")
-        print(f"| {r['N']} | {r['order']} | {r['lanes']} | {r['n_fluid']} | {r['n_boundary']} | {r['neighbours_mean']:.1f} | "
+        where = r["order"] + (f" ({r['t_over_T']:.2f} T; {r['n_free_surface']}, {r['n_vicinity']})"
+                              if r["order"] == "checkpoint" else "")
+        print(f"| {r['N']} | {where} | {r['lanes']} | {r['n_fluid']} | {r['n_boundary']} | {r['neighbours_mean']:.1f} | "
               f"{r['ms_per_step']:.3f} | {r['particle_steps_per_s']:.3g} | {r['pairs_per_s']:.3g} | "
               f"{r['bare_count_ms']:.3f} | {r['fraction_of_ceiling']:.2f} | {ro} | {mem} |")
     prof_rows = [r for r in rows if "profile_ms" in r]

@@ -5,6 +5,8 @@
 #          at N = 50, 100, 200 (lattice and reordered order) and 400, 800;
 #          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
 #          warm machine (LANES overrides it);
+#   benchck the same benchmark from the ensemble's member checkpoints (the state and slot order of a real run at
+#          6–8 T: the profile of the violent flow; needs the ensemble in /tmp/ens or ENS_DIR);
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
 #          default: the default walls and numerics.wall_tension = false (issue 6: cavitation, the flat roof impact,
 #          E_diss over 4 T), WLES s each;
@@ -37,6 +39,11 @@ rows = [r for r in json.load(open(sys.argv[1])) if r["N"] == 100 and r["order"] 
 print(min(rows, key=lambda r: r["ms_per_step"])["lanes"])
 EOF
       echo "lanes chosen for N = 100: $(cat /tmp/warpsph_lanes100)" >> "$L" ;;
+    benchck)
+      D=/tmp/ens; mkdir -p $D
+      if [ ! -d $D/table1 ] && [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C $D; fi
+      python3 tools/bench.py --device cuda:0 --checkpoint $D/table1/member_00[01].h5.ckpt.npz --steps 30 --lanes 1 9 \
+        --json "$OUT"/bench_checkpoint.json >> "$L" 2>&1 ;;
     les)
       K=$(lanes)
       IFS='|' read -ra VARS <<< "${LESV:-default:|notension:--set numerics.wall_tension=false}"
