@@ -10,41 +10,101 @@ both; no-slip: −ũ_w); the no-slip viscous term uses 2u_wall − ũ_w = −ũ_
 import warp as wp
 
 from .motion import stage_g_eff
+from .neighbors import lane_query
 from .sph import SPHParams, eos_density, wall_gaps, wall_normal, wendland_w
 
 wp.set_module_options({"enable_backward": False})
+
+
+@wp.struct
+class WallSums:
+    """The Shepard sums of one dummy (or of one lane's cell; kernels add lanes)."""
+
+    s: float  # Σ_f W_wf
+    sp: float  # Σ_f p_f W_wf
+    srw: wp.vec2  # Σ_f ρ_f r_wf W_wf
+    su: wp.vec2  # Σ_f u_f W_wf
+
+
+@wp.func
+def wall_sums_add(a: WallSums, b: WallSums) -> WallSums:
+    r = WallSums()
+    r.s = a.s + b.s
+    r.sp = a.sp + b.sp
+    r.srw = a.srw + b.srw
+    r.su = a.su + b.su
+    return r
+
+
+@wp.func
+def dummy_gather(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2),
+                 rho: wp.array(dtype=float), p: wp.array(dtype=float), w: int, lane: int, n_lanes: int) -> WallSums:
+    """The sums of dummy w over its fluid neighbours in this lane's cells (kernels/neighbors.py lane_query)."""
+    xw = x[w]
+    a = WallSums()
+    a.s = float(0.0)
+    a.sp = float(0.0)
+    a.srw = wp.vec2(0.0, 0.0)
+    a.su = wp.vec2(0.0, 0.0)
+    qp, qr = lane_query(prm, xw, lane, n_lanes)
+    for j in wp.hash_grid_query(grid, qp, qr):
+        if j < prm.n_fluid:
+            rwf = xw - x[j]
+            r = wp.length(rwf)
+            if r < prm.support:
+                wk = wendland_w(r, prm.h, prm.alpha)
+                a.s += wk
+                a.sp += p[j] * wk
+                a.srw += rho[j] * wk * rwf
+                a.su += wk * u[j]
+    return a
+
+
+@wp.func
+def dummy_finish(prm: SPHParams, w: int, a: WallSums, u: wp.array(dtype=wp.vec2), rho: wp.array(dtype=float),
+                 p: wp.array(dtype=float), kin: wp.array2d(dtype=wp.float64), stage: int):
+    """p_w, ρ_w, ũ_w from the sums (a dummy without fluid neighbours gets p = 0 and ũ = 0)."""
+    g_eff = stage_g_eff(prm.g, kin, stage)
+    pw = float(0.0)
+    uw = wp.vec2(0.0, 0.0)
+    if a.s > 0.0:
+        pw = (a.sp + wp.dot(g_eff, a.srw)) / a.s
+        uw = a.su / a.s
+    p[w] = pw
+    rho[w] = eos_density(pw, prm.rho0, prm.c0)
+    u[w] = uw
 
 
 @wp.kernel
 def dummy_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2),
                       rho: wp.array(dtype=float), p: wp.array(dtype=float), kin: wp.array2d(dtype=wp.float64),
                       stage: int):
+    """One thread per dummy."""
     k = wp.tid()
     w = prm.n_fluid + k
-    xw = x[w]
-    g_eff = stage_g_eff(prm.g, kin, stage)
-    s = float(0.0)
-    sp = float(0.0)
-    srw = wp.vec2(0.0, 0.0)
-    su = wp.vec2(0.0, 0.0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xw[0], xw[1], 0.0), prm.support):
-        if j < prm.n_fluid:
-            rwf = xw - x[j]
-            r = wp.length(rwf)
-            if r < prm.support:
-                wk = wendland_w(r, prm.h, prm.alpha)
-                s += wk
-                sp += p[j] * wk
-                srw += rho[j] * wk * rwf
-                su += wk * u[j]
-    pw = float(0.0)
-    uw = wp.vec2(0.0, 0.0)
-    if s > 0.0:
-        pw = (sp + wp.dot(g_eff, srw)) / s
-        uw = su / s
-    p[w] = pw
-    rho[w] = eos_density(pw, prm.rho0, prm.c0)
-    u[w] = uw
+    dummy_finish(prm, w, dummy_gather(prm, grid, x, u, rho, p, w, 0, 1), u, rho, p, kin, stage)
+
+
+@wp.kernel
+def dummy_wall_lanes(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: wp.array(dtype=wp.vec2),
+                     rho: wp.array(dtype=float), p: wp.array(dtype=float), n_lanes: int,
+                     part: wp.array(dtype=WallSums)):
+    """The dummies' sums split over n_lanes threads each (launch dim (n_boundary, n_lanes)): a few thousand dummies
+    leave a GPU idle while each walks its neighbour cells in series (docs/performance.md)."""
+    k, lane = wp.tid()
+    part[k * n_lanes + lane] = dummy_gather(prm, grid, x, u, rho, p, prm.n_fluid + k, lane, n_lanes)
+
+
+@wp.kernel
+def dummy_wall_combine(prm: SPHParams, part: wp.array(dtype=WallSums), n_lanes: int, u: wp.array(dtype=wp.vec2),
+                       rho: wp.array(dtype=float), p: wp.array(dtype=float), kin: wp.array2d(dtype=wp.float64),
+                       stage: int):
+    """The lanes' sums added in lane order, then the same finish as ``dummy_wall_update``."""
+    k = wp.tid()
+    a = part[k * n_lanes]
+    for lane in range(1, n_lanes):
+        a = wall_sums_add(a, part[k * n_lanes + lane])
+    dummy_finish(prm, prm.n_fluid + k, a, u, rho, p, kin, stage)
 
 
 @wp.kernel

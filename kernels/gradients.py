@@ -15,7 +15,8 @@ Where λ_min(L_i) < λ_sing, L_i^-1 := I (splashes; the choice is not in the pap
 import warp as wp
 
 from .neighbors import lane_query
-from .sph import SCHEME_LES_SPH, SPHParams, safe_inverse, strain_norm, sym_min_eig, wendland_grad, wendland_w
+from .sph import (SCHEME_LES_SPH, SPHParams, int_power, safe_inverse, strain_norm, sym_min_eig, wendland_grad,
+                  wendland_w)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -91,7 +92,7 @@ def gradient_gather(
         a.gu += wp.outer(uj - ui, G) * vj
         a.gsum += vj * G
         wr = wendland_w(r, prm.h, prm.alpha) / prm.w_dr
-        a.ssum += (1.0 + prm.shift_R * wp.pow(wr, prm.shift_n)) * vj * G
+        a.ssum += (1.0 + prm.shift_R * int_power(wr, int(prm.shift_n))) * vj * G
         a.nn += 1
     return a
 

@@ -203,9 +203,11 @@ def rhs_gather(
         uv = uj
         mtj = float(0.0)
         tauj = taui
-        if fluid:
-            mtj = mu_t[j]
-            tauj = tau[j]
+        if fluid:  # each scheme loads only the neighbour field it uses (the pass is bound by its loads at large N)
+            if les:
+                tauj = tau[j]
+            else:
+                mtj = mu_t[j]
         else:
             uv = wall_mirror[j - nf] * u[j]
             mtj = mti

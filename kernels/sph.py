@@ -140,6 +140,16 @@ def strain_norm(G: wp.mat22):
 
 
 @wp.func
+def int_power(x: float, n: int):
+    """x^n for a small integer n ≥ 0 by repeated multiplication: wp.pow with a float exponent costs a log and an
+    exp per pair in the shifting sum of (37)."""
+    r = float(1.0)
+    for _k in range(n):
+        r = r * x
+    return r
+
+
+@wp.func
 def harmonic_mean(a: float, b: float):
     """2ab/(a+b), zero when both vanish (μ_ij^T of (36), δ_ij of (34))."""
     s = a + b

@@ -86,22 +86,31 @@ def test_reordering_by_cell_changes_the_order_only(heave_case):
 
 def test_neighbour_lanes_split_the_sums_only(heave_case):
     """Splitting each particle's neighbour walk over its 9 cells, one thread per cell (numerics.neighbour_lanes = 9,
-    the GPU fast path at small N), finds every neighbour exactly once and changes only the order of the float32 pair
-    sums: against one thread per particle over 41 steps at N = 12 (the tank's dummies at negative coordinates
-    included). Same number of neighbours per particle at every step.
-    Measured 2026-12-12: positions within 2.5e-7 m, energies within 3e-7 ΔE; the bounds are ~8× and ~30× that."""
+    the GPU fast path at small N, for the fluid passes and the dummies' Shepard pass), finds every neighbour
+    exactly once and changes only the order of the float32 pair sums: against one thread per particle over 41 steps
+    at N = 12 (the tank's dummies at negative coordinates included). Same number of neighbours per particle.
+    Measured 2026-12-12: positions within 2.5e-7 m, energies within 3e-7 ΔE, wall pressures on the same state within
+    5e-6 ρ0 g H; the bounds are ~8×, ~30× and 10× that."""
     out = {}
     for K in (1, 9):
         case = heave_case(**{"numerics.N": 12, "run.periods": 1.0, "numerics.neighbour_lanes": K})
         m = build_model(case, "cpu")
         st = State(m)
         sol = SolverDeltaLES(m, ring_capacity=1000)
-        assert sol.lanes == K
+        assert sol.lanes == K and sol.wall_lanes == K  # the fluid passes and the dummies' Shepard pass
+        sol.evaluate(st)  # the first stage on the initial state, not advancing it
+        first = (sol.n_neigh.numpy().copy(), sol.fields(st)["p_wall"].copy())  # CPU .numpy() is a view
+        sol.read_series()
         for _ in range(41):
             sol.step(st)
-        out[K] = (st.to_numpy(), derive_series(sol.read_series(), case.properties.g), sol.n_neigh.numpy())
-    (a, sa, na), (b, sb, nb) = out[1], out[9]
-    assert np.array_equal(na, nb)  # the last stage's neighbour counts, slot by slot
+        out[K] = (st.to_numpy(), derive_series(sol.read_series(), case.properties.g), first)
+    (a, sa, (na, pa)), (b, sb, (nb, pb)) = out[1], out[9]
+    # on the same state: every fluid particle has the same neighbours (lattice pairs at r = 2h exactly make later
+    # counts depend on round-off of the positions), and the dummies the same Shepard values up to the sum order
+    assert np.array_equal(na, nb)
+    p_scale = case.properties.rho0 * case.properties.g * case.fluid.fill_height
+    print(f"wall pressure: max diff {np.abs(pa - pb).max() / p_scale:.1e} rho0 g H")
+    assert np.abs(pa - pb).max() < 5e-5 * p_scale  # measured 5e-6 (float32 Shepard sums in another order)
     assert np.abs(a["x"] - b["x"]).max() < 2e-6
     assert np.abs(a["rho"] - b["rho"]).max() < 0.05  # kg/m^3, of ~1000: 5e-5 relative
     for k in ("E_K", "E_P", "E_C", "E_diss"):

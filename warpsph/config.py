@@ -381,7 +381,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "C_delta": _Key(_NONNEG, 1.08),
         "shifting": _Key(_Bool(), True),
         "shifting_R": _Key(_NONNEG, 0.2),
-        "shifting_n": _Key(_Num(integer=True, ge=1), 4),
+        "shifting_n": _Key(_Num(integer=True, ge=1, le=16), 4),
         "ale_sun2019_term": _Key(_Bool(), True),
         "wall_tension": _Key(_Bool(), True),
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md

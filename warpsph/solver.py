@@ -160,6 +160,10 @@ class SolverDeltaLES:
         if self.lanes > 1:
             self.part_grad = wp.zeros(nf * self.lanes, dtype=gradients.GradSums, device=dev)
             self.part_rhs = wp.zeros(nf * self.lanes, dtype=rhs.RhsSums, device=dev)
+        # the dummies' Shepard pass by the same rule, on their own count (a few thousand at any N: a serial walk)
+        self.wall_lanes = neighbour_lanes(case.numerics.neighbour_lanes, model.n_boundary, dev)
+        if self.wall_lanes > 1:
+            self.part_wall = wp.zeros(model.n_boundary * self.wall_lanes, dtype=boundary.WallSums, device=dev)
 
     # ------------------------------------------------------------------ right-hand side of one stage
     def _rhs(self, x, u, rho, mass, t, s):
@@ -172,6 +176,11 @@ class SolverDeltaLES:
         if self.model.case.numerics.wall_model == "ghost":
             wp.launch(boundary.ghost_wall_update, nb,
                       inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.wall_image, self.kin, s])
+        elif self.wall_lanes > 1:
+            wp.launch(boundary.dummy_wall_lanes, (nb, self.wall_lanes),
+                      inputs=[prm, gid, x, u, rho, self.p, self.wall_lanes, self.part_wall])
+            wp.launch(boundary.dummy_wall_combine, nb,
+                      inputs=[prm, self.part_wall, self.wall_lanes, u, rho, self.p, self.kin, s])
         else:
             wp.launch(boundary.dummy_wall_update, nb, inputs=[prm, gid, x, u, rho, self.p, self.kin, s])
         grad_out = [self.lam, self.normal, self.grad_rho, self.grad_u, self.mu_t, self.nu_delta, self.tau, self.vort,
