@@ -8,6 +8,9 @@ les-sph (Monaghan 1994 + Dalrymple & Rogers 2006), in the same ρ du/dt units:
     M_i^p    = −ρ_i Σ_j m_j (p_i/ρ_i² + p_j/ρ_j²) ∇_i W_ij
     F_i^lam  = ρ_i Σ_j m_j 4ν (r_ij·∇_i W_ij) u_ij / [(ρ_i + ρ_j)(|r_ij|² + η²)]      (Lo & Shao)
     F_i^turb = ρ_i Σ_j m_j (τ_i/ρ_i² + τ_j/ρ_j²)·∇_i W_ij                          (SPS stress, Favre-averaged)
+    F_i^av   = −ρ_i Σ_j m_j Π_ij ∇_i W_ij, Π_ij = −α c0 μ_ij/ρ̄_ij for u_ij·r_ij < 0     (Monaghan's artificial
+               viscosity, μ_ij = h u_ij·r_ij/(|r_ij|² + η²); off unless numerics.les_artificial_viscosity > 0; it
+               is added to F^lam, so its work is part of P_V)
 """
 import warp as wp
 
@@ -49,6 +52,19 @@ def viscous_delta(mu_eff: float, u_ij: wp.vec2, r_ij: wp.vec2, r2: float, G: wp.
 def viscous_lo_shao(rho_i: float, rho_j: float, nu: float, u_ij: wp.vec2, r_ij: wp.vec2, r2: float, eta2: float,
                     G: wp.vec2, vj: float):
     return rho_i * rho_j * vj * 4.0 * nu * wp.dot(r_ij, G) / ((rho_i + rho_j) * (r2 + eta2)) * u_ij
+
+
+@wp.func
+def artificial_viscosity_monaghan(rho_i: float, rho_j: float, c0: float, h: float, alpha: float, u_ij: wp.vec2,
+                                  r_ij: wp.vec2, r2: float, eta2: float, G: wp.vec2, vj: float):
+    """−ρ_i m_j Π_ij ∇W of an approaching pair (Monaghan 1992), zero for separating pairs: antisymmetric in i, j
+    (conserves momentum) and dissipative (Σ V_i u_i·F_i^av = −Σ_pairs m_i m_j Π_ij u_ij·∇_i W_ij ≤ 0)."""
+    ur = wp.dot(u_ij, r_ij)
+    if ur >= 0.0 or alpha == 0.0:
+        return wp.vec2(0.0, 0.0)
+    mu = h * ur / (r2 + eta2)
+    pi_ij = -alpha * c0 * mu / (0.5 * (rho_i + rho_j))
+    return -rho_i * rho_j * vj * pi_ij * G
 
 
 @wp.func

@@ -10,8 +10,8 @@ tiles. Summed, the power columns obey exactly
 import warp as wp
 
 from .continuity import continuity_monaghan, continuity_shift, continuity_velocity, density_diffusion
-from .momentum import (ale_shift, ale_sun2019, pressure_delta, pressure_monaghan, sps_stress, viscous_delta,
-                       viscous_lo_shao)
+from .momentum import (ale_shift, ale_sun2019, artificial_viscosity_monaghan, pressure_delta, pressure_monaghan,
+                       sps_stress, viscous_delta, viscous_lo_shao)
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
 from .neighbors import lane_query
@@ -216,6 +216,9 @@ def rhs_gather(
         ft = wp.vec2(0.0, 0.0)
         if les:
             fl = viscous_lo_shao(rhoi, rhoj, nu, uij, rij, r2, prm.visc_eta2, G, vj)
+            if prm.av_alpha > 0.0:
+                fl += artificial_viscosity_monaghan(rhoi, rhoj, prm.c0, prm.h, prm.av_alpha, uij, rij, r2,
+                                                    prm.visc_eta2, G, vj)
             ft = sps_stress(rhoi, rhoj, taui, tauj, G, vj)
         else:
             fl = viscous_delta(prm.mu, uij, rij, r2, G, vj)

@@ -55,6 +55,7 @@ class SPHParams:
     sps_smag: float  # les-sph: (C_s Δ)²
     sps_blin: float  # les-sph: (2/3) C_I Δ²
     visc_eta2: float  # les-sph Lo & Shao regulariser η² = 0.01 h²
+    av_alpha: float  # les-sph: Monaghan's artificial viscosity α (0: off, the spec's reading of the paper)
     L: float  # tank length (for health checks)
     wall_tol: float  # a particle counts as outside the tank beyond the first dummy layer (Δr/2 past the wall)
     D: float  # tank height

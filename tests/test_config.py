@@ -244,6 +244,12 @@ def test_bad_neighbour_lanes():
     assert_names(e, "numerics.neighbour_lanes", "true", "one of 0, 1, 9")  # TOML spelling of the value
 
 
+def test_artificial_viscosity_needs_les_sph():
+    e = error_of({"numerics": {"les_artificial_viscosity": 0.05}})
+    assert_names(e, "numerics.les_artificial_viscosity", "0.05", "0 unless numerics.scheme = 'les-sph'")
+    case_from_dict({**heave_dict(), "numerics": {"scheme": "les-sph", "les_artificial_viscosity": 0.05}})
+
+
 def test_bad_wall():
     e = error_of({"numerics": {"wall": "noslip"}})
     assert_names(e, "numerics.wall", "'noslip'", "one of 'free-slip', 'no-slip'")

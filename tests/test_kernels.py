@@ -100,10 +100,10 @@ def _block_case(heave_case, **kw):
     return heave_case(**ov)
 
 
-def test_pairwise_momentum_conservation(device, heave_case):
-    """Fluid–fluid pressure and viscous (laminar + turbulent) forces sum to zero: |Σ m a| ≤ 1e-6 Σ|m a|."""
+def _random_block(device, heave_case, **ov):
+    """An isolated fluid block (no dummy within 2h) with random velocities and densities, evaluated once."""
     case = _block_case(heave_case, **{"numerics.N": 32, "fluid.rectangles": [[0.03, 0.015, 0.07, 0.04]], "properties.g": 0.0,
-                                      "numerics.shifting": False})
+                                      "numerics.shifting": False, **ov})
     m = build_model(case, device)
     st = State(m)
     nf = m.n_fluid
@@ -120,9 +120,49 @@ def test_pairwise_momentum_conservation(device, heave_case):
     x = f["x"]
     # the block is at least 2h from every wall, so no dummy takes part
     assert x[:, 0].min() > m.params.support and x[:, 1].min() > m.params.support
+    return m, f
+
+
+@pytest.mark.parametrize("ov", [{}, {"numerics.scheme": "les-sph"},
+                                {"numerics.scheme": "les-sph", "numerics.les_artificial_viscosity": 0.1}],
+                         ids=["delta-les-sph", "les-sph", "les-sph+av"])
+def test_pairwise_momentum_conservation(device, heave_case, ov):
+    """Fluid–fluid pressure and viscous (laminar + turbulent, + artificial) forces sum to zero:
+    |Σ m a| ≤ 1e-6 Σ|m a|."""
+    m, f = _random_block(device, heave_case, **ov)
+    nf = m.n_fluid
     ma = m.mass.numpy()[:nf, None].astype(np.float64) * f["dudt"].astype(np.float64)
     assert np.abs(ma).sum() > 0
     assert np.all(np.abs(ma.sum(0)) <= 1e-6 * np.abs(ma).sum())
+
+
+def test_artificial_viscosity_only_dissipates(device, heave_case):
+    """Monaghan's artificial viscosity (les-sph option) adds a dissipative power: on the same random block
+    P_V(α = 0.1) < P_V(α = 0) ≤ 0, and the extra power is that of the approaching pairs only (a uniformly
+    expanding block, every pair separating, feels none of it)."""
+    from warpsph.kernels.rhs import SUM_PV
+    pv = {}
+    for a in (0.0, 0.1):
+        m, f = _random_block(device, heave_case, **{"numerics.scheme": "les-sph", "numerics.les_artificial_viscosity": a})
+        pv[a] = f["sums"][:, SUM_PV].sum()
+    assert pv[0.0] <= 0.0 and pv[0.1] < pv[0.0] - 0.1 * abs(pv[0.0])
+    # uniform expansion u = k (x − x_c): u_ij·r_ij = k |r_ij|² > 0 for every pair
+    out = {}
+    for a in (0.0, 0.1):
+        case = _block_case(heave_case, **{"numerics.N": 32, "fluid.rectangles": [[0.03, 0.015, 0.07, 0.04]],
+                                          "properties.g": 0.0, "numerics.shifting": False,
+                                          "numerics.scheme": "les-sph", "numerics.les_artificial_viscosity": a})
+        m = build_model(case, device)
+        st = State(m)
+        nf = m.n_fluid
+        x = st.x.numpy()
+        u = np.zeros((m.n_total, 2), np.float32)
+        u[:nf] = 10.0 * (x[:nf] - x[:nf].mean(0))
+        st.u.assign(u)
+        sol = SolverDeltaLES(m)
+        sol.evaluate(st)
+        out[a] = sol.fields(st)["dudt"].copy()
+    assert np.array_equal(out[0.0], out[0.1])
 
 
 def test_transport_continuity_follows_the_shifted_particles(device, heave_case):

@@ -401,6 +401,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "fs_scan_radius": _Key(_POS, 1.0, "h"),
         "sps_Cs": _Key(_NONNEG, 0.12),
         "sps_CI": _Key(_NONNEG, 0.0066),
+        "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/walls.md, session 6
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
         "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
@@ -533,6 +534,7 @@ class Numerics:
     wall_tolerance: float
     reorder_every: int = 100
     neighbour_lanes: int = 0
+    les_artificial_viscosity: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -1112,6 +1114,12 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
             errors.append(_err("numerics.fs_lambda_fs", nu_["fs_lambda_fs"],
                                f"a number < numerics.fs_lambda_interior = {nu_['fs_lambda_interior']:g}"))
             bad.add("numerics.fs_lambda_fs")
+
+    # the artificial viscosity belongs to the comparison scheme only
+    if ok("numerics.les_artificial_viscosity", "numerics.scheme"):
+        if nu_["les_artificial_viscosity"] > 0 and nu_["scheme"] != "les-sph":
+            errors.append(_err("numerics.les_artificial_viscosity", nu_["les_artificial_viscosity"],
+                               "0 unless numerics.scheme = 'les-sph' (δ-LES-SPH has no artificial viscosity)"))
 
     # probe inside the tank
     if ok("output.probe", "tank.L", "tank.D") and out["probe"] is not None:

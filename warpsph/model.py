@@ -193,6 +193,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.sps_smag = (num.sps_Cs * dy) ** 2
     prm.sps_blin = (2.0 / 3.0) * num.sps_CI * dy * dy
     prm.visc_eta2 = 0.01 * h * h
+    prm.av_alpha = float(num.les_artificial_viscosity)
     prm.L = case.tank.L
     prm.wall_tol = num.wall_tolerance * dy
     prm.D = case.tank.D
