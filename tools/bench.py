@@ -68,7 +68,7 @@ def checkpoint_case(path, lanes):
 def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None):
     if checkpoint:
         case, saved = checkpoint_case(checkpoint, lanes)
-        N, order = case.numerics.N, "checkpoint"
+        N = case.numerics.N
     else:
         case = load_case(os.path.join(ROOT, "heave_tank.toml"),
                          overrides={"numerics.N": N, "run.periods": 100.0, "numerics.neighbour_lanes": lanes})
@@ -86,7 +86,7 @@ def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None):
         if capture:
             sol.capture(st)
         t_reorder = None
-        if every and order == "reordered":
+        if every and order in ("reordered", "checkpoint+sorted"):
             sol._reorder_launches(st)  # compile, and sort the scrambled slots by cell
             wp.synchronize_device(device)
             t0 = time.perf_counter()
@@ -155,7 +155,9 @@ def main(argv=None):
     a = p.parse_args(argv)
     wp.init()
     rows = []
-    jobs = ([(None, "checkpoint", c) for c in a.checkpoint] if a.checkpoint
+    # a checkpoint is timed as saved (the slot order a run has up to reorder_every steps after its last sort) and
+    # sorted once more ("checkpoint+sorted"): the difference is what the particle order costs the real run
+    jobs = ([(None, o, c) for c in a.checkpoint for o in ("checkpoint", "checkpoint+sorted")] if a.checkpoint
             else [(N, order, None) for N in a.N for order in a.order])
     for N, order, ck in jobs:
         for lanes in a.lanes:
@@ -172,7 +174,7 @@ def main(argv=None):
         ro = (f"{r['reorder_ms']:.3f} ({r['reorder_ms'] / r['reorder_every']:.4f})" if r["reorder_ms"] is not None
               else "-")
         where = r["order"] + (f" ({r['t_over_T']:.2f} T; {r['n_free_surface']}, {r['n_vicinity']})"
-                              if r["order"] == "checkpoint" else "")
+                              if r["order"].startswith("checkpoint") else "")
         print(f"| {r['N']} | {where} | {r['lanes']} | {r['n_fluid']} | {r['n_boundary']} | {r['neighbours_mean']:.1f} | "
               f"{r['ms_per_step']:.3f} | {r['particle_steps_per_s']:.3g} | {r['pairs_per_s']:.3g} | "
               f"{r['bare_count_ms']:.3f} | {r['fraction_of_ceiling']:.2f} | {ro} | {mem} |")
