@@ -13,7 +13,8 @@ clock: the violent flow, with its free-surface particles and the order it has be
   scrambled  a random permutation of the fluid slots, the order after many periods of mixing, never reordered;
   reordered  the same scrambled start, then sorted by cell (kernels/reorder.py) before timing; the cost of one
              reordering is timed separately and reported per step at `numerics.reorder_every`.
-The kernel profile is one eager step timed with Warp's activity timing (wp.timing_begin, CUDA only).
+The kernel profile is one eager step timed with Warp's activity timing (wp.timing_begin) on CUDA, launch by
+launch on the CPU.
 """
 import argparse
 import json
@@ -40,16 +41,31 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
 
 
 def kernel_profile(sol, st, device):
-    """Device time per kernel name over one eager step (ms), largest first; CUDA only."""
-    if not device.startswith("cuda"):
-        return None
-    wp.synchronize_device(device)
-    wp.timing_begin(cuda_filter=wp.TIMING_ALL)
-    sol._step_launches(st)
-    res = wp.timing_end()
+    """Device time per kernel name over one eager step (ms), largest first. CUDA: Warp's activity timing; CPU: each
+    launch timed on the host (CPU launches run synchronously, in one thread), grid builds and sorts not included."""
+    if device.startswith("cuda"):
+        wp.synchronize_device(device)
+        wp.timing_begin(cuda_filter=wp.TIMING_ALL)
+        sol._step_launches(st)
+        res = wp.timing_end()
+        agg = defaultdict(float)
+        for r in res:
+            agg[r.name] += r.elapsed
+        return sorted(agg.items(), key=lambda kv: -kv[1])
     agg = defaultdict(float)
-    for r in res:
-        agg[r.name] += r.elapsed
+    launch = wp.launch
+
+    def timed(kernel, *args, **kw):
+        t0 = time.perf_counter()
+        out = launch(kernel, *args, **kw)
+        agg[kernel.key] += (time.perf_counter() - t0) * 1e3
+        return out
+
+    wp.launch = timed  # the solver calls wp.launch through the warp module
+    try:
+        sol._step_launches(st)
+    finally:
+        wp.launch = launch
     return sorted(agg.items(), key=lambda kv: -kv[1])
 
 
