@@ -65,6 +65,29 @@ def test_resume_is_bitwise_identical(tmp_path):
     assert not np.array_equal(ca["state_pid"], np.arange(ca["state_pid"].size))  # the reordering did happen
 
 
+def test_pipelined_loop_writes_the_same_run(tmp_path):
+    """The pipelined loop (the GPU default: a batch's output is written while the next batch runs) gives the file
+    and the state of the plain loop, bit for bit — also when it stops at max_steps with a batch in flight and is
+    resumed, and with snapshots every few polls (their slots are read one batch late)."""
+    a = tmp_path / "a.h5"
+    b = tmp_path / "b.h5"
+    assert main(_small(["--periods", "0.3", "--out", str(a), "--pipeline", "off"])) == 0
+    assert main(_small(["--periods", "0.3", "--out", str(b), "--pipeline", "on", "--max-steps", "150"])) == 0
+    assert _series(b)[2]["status"] == "interrupted"
+    assert main(["run", "--resume", str(b), "--quiet", "--pipeline", "on"]) == 0
+    sa, fa, at_a = _series(a)
+    sb, fb, at_b = _series(b)
+    assert at_a["status"] == at_b["status"] == "complete"
+    assert len(sa["t"]) > 100 and len(fa["t"]) >= 10
+    for k in sa:
+        assert np.array_equal(sa[k], sb[k], equal_nan=True), k
+    for k in fa:
+        assert np.array_equal(fa[k], fb[k]), k
+    ca, cb = np.load(str(a) + ".ckpt.npz"), np.load(str(b) + ".ckpt.npz")
+    for k in ("state_x", "state_u", "state_rho", "state_t", "state_work"):
+        assert np.array_equal(ca[k], cb[k]), k
+
+
 def test_sigkill_leaves_readable_file(tmp_path):
     out = tmp_path / "k.h5"
     cmd = [sys.executable, "-m", "warpsph"] + _small(["--periods", "5", "--out", str(out)])

@@ -71,7 +71,7 @@ def cmd_run(args):
 
     sim = Simulation(case, out=out, device=args.device or "auto", resume=bool(args.resume), quiet=args.quiet,
                      capture=None if args.capture is None else args.capture == "on", rerun=rr,
-                     max_steps=args.max_steps)
+                     max_steps=args.max_steps, pipeline=None if args.pipeline is None else args.pipeline == "on")
     if not args.quiet:
         m = sim.model
         print(f"warpsph: case {case.name!r}, N = {case.numerics.N}, {m.n_fluid} fluid + {m.n_boundary} wall particles,"
@@ -142,6 +142,8 @@ def build_parser():
     r.add_argument("--quiet", action="store_true", help="no progress bar (batch jobs)")
     r.add_argument("--json", action="store_true", help="print the run summary as JSON")
     r.add_argument("--capture", choices=["on", "off"], help="graph capture of the step (default: on for CUDA)")
+    r.add_argument("--pipeline", choices=["on", "off"],
+                   help="write one batch's output while the next batch runs (default: as --capture)")
     r.add_argument("--max-steps", type=int, help="stop (with a checkpoint) after this many steps")
     r.add_argument("--rerun", nargs="?", const=True, default=False, metavar="FILE.rrd",
                    help="log to rerun: a viewer (no FILE) or a recording file")

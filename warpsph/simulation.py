@@ -2,7 +2,10 @@
 
 The loop launches (or replays) `poll_every` steps without reading the device, then polls: new series rows and
 snapshots are copied back, written and flushed; the health of the state is checked; a checkpoint is written on
-its cadence or on SIGINT/SIGTERM. The physics never depends on the polling cadence, so a resumed run is bit for
+its cadence or on SIGINT/SIGTERM. Pipelined (the default with graph capture): the copies of a batch's rows are
+queued behind it, the next batch is launched, and only then does the host wait for the copies and write them,
+so the device is never idle while the output is written; before a checkpoint or a stop the batch in flight is
+collected too. The physics never depends on the polling cadence or the pipelining, so a resumed run is bit for
 bit the uninterrupted one.
 """
 from __future__ import annotations
@@ -105,10 +108,11 @@ class Simulation:
     """One run of a case: ``Simulation(case, out="run.h5").run()``.
 
     capture: replay the step as a graph (default on CUDA; on the CPU eager launches are as fast for small N).
+    pipeline: overlap the output of one batch of steps with the next batch (default: as capture).
     """
 
     def __init__(self, case, out="run.h5", device="auto", resume=False, quiet=False, capture=None,
-                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None):
+                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None, pipeline=None):
         import warp as wp
 
         wp.config.log_level = wp.LOG_WARNING
@@ -135,10 +139,13 @@ class Simulation:
         if capture is None:
             capture = self.device.startswith("cuda")
         self.capture = capture
+        self.pipeline = capture if pipeline is None else bool(pipeline)
         # poll so that neither the ring buffer nor the snapshot slots can overflow between two polls
-        # Δt never exceeds the acoustic bound, so a snapshot interval spans at least interval/Δt_c steps
+        # Δt never exceeds the acoustic bound, so a snapshot interval spans at least interval/Δt_c steps; pipelined,
+        # a batch's snapshot slots are read after the next batch ran, so two batches must fit the 8 slots
         dt_c = case.numerics.cfl_c * self.model.params.h / case.properties.c0
-        by_snap = 4.0 * case.snapshot_interval / dt_c if case.snapshot_interval > 0 else 1e9
+        per_batch = 2.0 if self.pipeline else 4.0
+        by_snap = per_batch * case.snapshot_interval / dt_c if case.snapshot_interval > 0 else 1e9
         self.poll_every = int(poll_every or max(1, min(200, int(by_snap))))
         self.ref = None
         self.resume = resume
@@ -161,6 +168,11 @@ class Simulation:
                     C_delta=c.numerics.C_delta, C_S=c.numerics.C_S, seed=c.run.seed,
                     lattice_noise=c.run.lattice_noise, motion=c.motion.kind,
                     dP_note="dP = dE/T computed from the case inputs (the paper prints 42.48 W; 42.60 W/m from its inputs)")
+
+    def _batch(self):
+        """Launch (or replay) `poll_every` steps; nothing is read back."""
+        for _ in range(self.poll_every):
+            self.solver.step(self.state)
 
     # ------------------------------------------------------------------ checkpoints
     def write_checkpoint(self):
@@ -210,9 +222,11 @@ class Simulation:
         return int(ck["n_series"]), int(ck["n_frames"])
 
     # ------------------------------------------------------------------ polling
-    def _poll(self):
+    def _poll(self, host=False):
+        """Write the rows and snapshots recorded since the last poll; ``host``: from the solver's host mirrors of
+        the last ``copy_to_host`` (pipelined loop), else read from the device (waits for all queued work)."""
         sol = self.solver
-        rows = sol.read_series()
+        rows = sol.read_series(host=host)
         if rows is not None:
             if self.ref is None:
                 self.ref = {k: float(rows[k][0]) for k in ("E_K", "E_P", "E_C")}
@@ -220,7 +234,7 @@ class Simulation:
             self.writer.append_series(ser)
             self.last_row = {k: float(v[-1]) for k, v in ser.items()}
             self._check_health(rows)
-        for snap in sol.read_snapshots():
+        for snap in sol.read_snapshots(host=host):
             self.writer.append_frame(snap)
             if self.rerun is not None:
                 self.rerun.log_frame(snap, self.last_row)
@@ -297,13 +311,29 @@ class Simulation:
             with wp.ScopedDevice(self.device):
                 if self.capture:
                     self.solver.capture(self.state)
+                sol, batch = self.solver, self._batch
+                batch()
+                steps_done += self.poll_every
+                pending = sol.copy_to_host(self.state)
                 while True:
-                    for _ in range(self.poll_every):
-                        self.solver.step(self.state)
-                    steps_done += self.poll_every
-                    self._poll()
-                    t = float(self.state.t.numpy()[0])
-                    step = int(self.state.step.numpy()[0])
+                    # pipelined: the next batch runs while this one's output is written (not past max_steps)
+                    ahead = self.pipeline and (self.max_steps is None or steps_done < self.max_steps)
+                    if ahead:
+                        batch()
+                        steps_done += self.poll_every
+                    sol.wait_host(pending)
+                    self._poll(host=True)
+                    t, step = sol.host_clock()
+                    stop = (t >= self.t_end * (1 - 1e-12) or self._stop_signal is not None
+                            or (self.max_steps is not None and steps_done >= self.max_steps)
+                            or (self.wall_limit is not None and time.time() - wall0 > self.wall_limit)
+                            or (ck_steps and step - self.last_ckpt_step >= ck_steps)
+                            or (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs))
+                    if stop and ahead:  # collect the batch in flight, so that the state is the one written
+                        sol.wait_host(sol.copy_to_host(self.state))
+                        self._poll(host=True)
+                        t, step = sol.host_clock()
+                        ahead = False
                     prog.update(t, steps_done, self.last_row.get("dt_bound", 0))
                     if t >= self.t_end * (1 - 1e-12):
                         break
@@ -323,6 +353,10 @@ class Simulation:
                     if (ck_steps and step - self.last_ckpt_step >= ck_steps) or \
                             (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs):
                         self.write_checkpoint()
+                    if not ahead:
+                        batch()
+                        steps_done += self.poll_every
+                    pending = sol.copy_to_host(self.state)
                 if status == "failed" and reason == "unknown":
                     # final sample at t_end (the last row recorded was at the start of the last step)
                     self.solver.evaluate(self.state)

@@ -154,6 +154,7 @@ class SolverDeltaLES:
                                                                            z(nf, float), z(nf, int))
             self.ncx = int(math.ceil(L / self.prm.dr)) + 3  # Δr bins per row (kernels/reorder.py)
         self.graph_reorder = None
+        self._mirror = None  # host copies for the pipelined step loop (copy_to_host)
         # neighbour lanes: threads per fluid particle in the two neighbour passes (kernels/rhs.py); each lane
         # writes its share of the pair sums into part_*, a combine kernel adds them in lane order
         self.lanes = neighbour_lanes(case.numerics.neighbour_lanes, nf, dev)
@@ -315,34 +316,66 @@ class SolverDeltaLES:
             self.sp.t_end = t_end
 
     # ------------------------------------------------------------------ host reads (output cadence only)
-    def read_series(self):
-        """New series rows since the last read, as a dict of float64 arrays keyed by ROW_COLUMNS."""
-        total = int(self.rows.numpy()[0])
+    def copy_to_host(self, state):
+        """Queue copies of the series ring, its row counter, the snapshot counters and the clock into host mirrors
+        (page-locked on a GPU, so the copies are asynchronous) behind the work launched so far; returns what
+        ``wait_host`` waits on. The step loop launches the next steps and only then waits, so the device never
+        idles while the host writes the output (warpsph.simulation, issue 7)."""
+        if self._mirror is None:
+            pinned = wp.get_device(self.device).is_cuda
+            mk = lambda a: wp.empty(a.shape, dtype=a.dtype, device="cpu", pinned=pinned)  # noqa: E731
+            self._mirror = {"ring": mk(self.ring), "rows": mk(self.rows), "snap_count": mk(self.snap_count),
+                            "snap_t": mk(self.snap_t), "snap_step": mk(self.snap_step), "t": mk(state.t),
+                            "step": mk(state.step)}
+        m = self._mirror
+        for k, src in (("ring", self.ring), ("rows", self.rows), ("snap_count", self.snap_count),
+                       ("snap_t", self.snap_t), ("snap_step", self.snap_step), ("t", state.t), ("step", state.step)):
+            wp.copy(m[k], src)
+        return wp.record_event() if wp.get_device(self.device).is_cuda else None
+
+    def wait_host(self, event):
+        """Wait until the copies of ``copy_to_host`` have landed (the steps queued after them keep running)."""
+        if event is not None:
+            wp.synchronize_event(event)
+
+    def host_clock(self):
+        """(t, step) as of the last ``copy_to_host``."""
+        return float(self._mirror["t"].numpy()[0]), int(self._mirror["step"].numpy()[0])
+
+    def _src(self, name, host):
+        return self._mirror[name] if host else getattr(self, name)
+
+    def read_series(self, host=False):
+        """New series rows since the last read, as a dict of float64 arrays keyed by ROW_COLUMNS; ``host``: from
+        the mirrors of the last ``copy_to_host`` instead of the device (which waits for all queued work)."""
+        total = int(self._src("rows", host).numpy()[0])
         cap = self.ring.shape[0]
         new = total - self.rows_read
         if new > cap:
             raise RuntimeError(f"series ring buffer overflow: {new} rows > capacity {cap}; poll more often")
         if new <= 0:
             return None
-        ring = self.ring.numpy()
+        ring = self._src("ring", host).numpy()
         idx = np.arange(self.rows_read, total) % cap
         self.rows_read = total
         block = ring[idx]
         return {name: block[:, k].copy() for k, name in enumerate(ROW_COLUMNS)}
 
-    def read_snapshots(self):
-        total = int(self.snap_count.numpy()[0])
+    def read_snapshots(self, host=False):
+        """New snapshots since the last read; ``host``: their count, times and steps from the mirrors, the fields
+        of each new slot copied when there is one (snapshots are rarer than polls, so that wait is rare)."""
+        total = int(self._src("snap_count", host).numpy()[0])
         S = self.snap_t.shape[0]
         out = []
         if total - self.snaps_read > S:
             raise RuntimeError(f"snapshot slots overflowed ({total - self.snaps_read} > {S}); poll more often")
         if total > self.snaps_read:
-            st = self.snap_t.numpy()
-            ss = self.snap_step.numpy()
-            fields = {k: a.numpy() for k, a in self.snap.items()}
+            st = self._src("snap_t", host).numpy()
+            ss = self._src("snap_step", host).numpy()
             for c in range(self.snaps_read, total):
                 k = c % S
-                out.append({"t": float(st[k]), "step": int(ss[k]), **{f: v[k].copy() for f, v in fields.items()}})
+                out.append({"t": float(st[k]), "step": int(ss[k]),
+                            **{f: a[k].numpy().copy() for f, a in self.snap.items()}})
         self.snaps_read = total
         return out
 
