@@ -17,15 +17,20 @@ wp.set_module_options({"enable_backward": False})
 
 
 @wp.kernel
-def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, keys: wp.array(dtype=int),
-              perm: wp.array(dtype=int)):
-    """keys[i] = row-major index of the Δr-bin of particle i (bins from (−Δr, −Δr), ncx per row); perm[i] = i."""
+def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, t: wp.array(dtype=wp.float64),
+              t_end: wp.float64, keys: wp.array(dtype=int), perm: wp.array(dtype=int)):
+    """keys[i] = row-major index of the Δr-bin of particle i (bins from (−Δr, −Δr), ncx per row); perm[i] = i.
+    Once the run has reached t_end, keys[i] = i: the sort is the identity, so the no-op steps a batch may run past
+    the end never change the slot order (the final sample does not depend on how the host batched the steps)."""
     i = wp.tid()
+    perm[i] = i
+    if t[0] >= t_end:
+        keys[i] = i
+        return
     xi = x[i]
     cx = wp.clamp(int(wp.floor(xi[0] / prm.dr)) + 1, 0, ncx - 1)
     cy = wp.max(int(wp.floor(xi[1] / prm.dr)) + 1, 0)
     keys[i] = cy * ncx + cx
-    perm[i] = i
 
 
 @wp.kernel

@@ -71,8 +71,12 @@ def test_pipelined_loop_writes_the_same_run(tmp_path):
     resumed, and with snapshots every few polls (their slots are read one batch late)."""
     a = tmp_path / "a.h5"
     b = tmp_path / "b.h5"
-    assert main(_small(["--periods", "0.3", "--out", str(a), "--pipeline", "off"])) == 0
-    assert main(_small(["--periods", "0.3", "--out", str(b), "--pipeline", "on", "--max-steps", "150"])) == 0
+    # frequent reordering: the batches of the two loops differ in length (the pipelined one polls twice as often
+    # when snapshots are dense), so both run different numbers of no-op steps past t_end, where a reordering must
+    # not happen (kernels/reorder.py), or the final sample would differ at round-off
+    ro = ["--set", "numerics.reorder_every=7"]
+    assert main(_small(["--periods", "0.3", "--out", str(a), "--pipeline", "off"] + ro)) == 0
+    assert main(_small(["--periods", "0.3", "--out", str(b), "--pipeline", "on", "--max-steps", "150"] + ro)) == 0
     assert _series(b)[2]["status"] == "interrupted"
     assert main(["run", "--resume", str(b), "--quiet", "--pipeline", "on"]) == 0
     sa, fa, at_a = _series(a)

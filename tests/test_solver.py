@@ -84,6 +84,26 @@ def test_reordering_by_cell_changes_the_order_only(heave_case):
         assert np.abs(ser0[k] - ser[k]).max() < 5e-6 * case.dE, k
 
 
+def test_no_reordering_after_the_end(heave_case):
+    """Once t = t_end the reordering keeps the slot order (kernels/reorder.py): the no-op steps a batch runs past
+    the end (how many depends on how the host batches steps, e.g. the pipelined loop's shorter batches) must not
+    change the order of the final sample's sums. Before the end the same call sorts a scrambled state."""
+    case = heave_case(**{"numerics.N": 12, "run.periods": 0.01})
+    m = build_model(case, "cpu")
+    sol = SolverDeltaLES(m, t_end=case.run_end_time)
+    st = State(m)
+    st.permute_fluid(np.random.default_rng(5).permutation(m.n_fluid))
+    before = st.pid.numpy().copy()
+    sol.reorder(st)
+    assert not np.array_equal(st.pid.numpy(), before)  # sorted
+    while float(st.t.numpy()[0]) < case.run_end_time:
+        sol.step(st)
+    st.permute_fluid(np.random.default_rng(6).permutation(m.n_fluid))
+    at_end = st.pid.numpy().copy()
+    sol.reorder(st)
+    assert np.array_equal(st.pid.numpy(), at_end)  # left as it is
+
+
 def test_neighbour_lanes_split_the_sums_only(heave_case):
     """Splitting each particle's neighbour walk over its 9 cells, one thread per cell (numerics.neighbour_lanes = 9,
     the GPU fast path at small N, for the fluid passes and the dummies' Shepard pass), finds every neighbour

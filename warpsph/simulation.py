@@ -144,6 +144,7 @@ class Simulation:
         # Δt never exceeds the acoustic bound, so a snapshot interval spans at least interval/Δt_c steps; pipelined,
         # a batch's snapshot slots are read after the next batch ran, so two batches must fit the 8 slots
         dt_c = case.numerics.cfl_c * self.model.params.h / case.properties.c0
+        self.dt_max = max(dt_c, float(dt_fixed or 0.0))  # no step is longer (the pipelined loop's end test)
         per_batch = 2.0 if self.pipeline else 4.0
         by_snap = per_batch * case.snapshot_interval / dt_c if case.snapshot_interval > 0 else 1e9
         self.poll_every = int(poll_every or max(1, min(200, int(by_snap))))
@@ -315,15 +316,20 @@ class Simulation:
                 batch()
                 steps_done += self.poll_every
                 pending = sol.copy_to_host(self.state)
+                t_known = float(self.state.t.numpy()[0])
                 while True:
-                    # pipelined: the next batch runs while this one's output is written (not past max_steps)
-                    ahead = self.pipeline and (self.max_steps is None or steps_done < self.max_steps)
+                    # pipelined: the next batch runs while this one's output is written — not past max_steps, and
+                    # not where this batch and the next could reach t_end, so that the steps after t_end (no-ops,
+                    # which may still reorder the slots) are those of the plain loop and the final row is its own
+                    ahead = (self.pipeline and (self.max_steps is None or steps_done < self.max_steps)
+                             and t_known + 2 * self.poll_every * self.dt_max < self.t_end * (1 - 1e-12))
                     if ahead:
                         batch()
                         steps_done += self.poll_every
                     sol.wait_host(pending)
                     self._poll(host=True)
                     t, step = sol.host_clock()
+                    t_known = t
                     stop = (t >= self.t_end * (1 - 1e-12) or self._stop_signal is not None
                             or (self.max_steps is not None and steps_done >= self.max_steps)
                             or (self.wall_limit is not None and time.time() - wall0 > self.wall_limit)

@@ -154,7 +154,8 @@ class SolverDeltaLES:
                                                                            z(nf, float), z(nf, int))
             self.ncx = int(math.ceil(L / self.prm.dr)) + 3  # Δr bins per row (kernels/reorder.py)
         self.graph_reorder = None
-        self._mirror = None  # host copies for the pipelined step loop (copy_to_host)
+        self._mirror = None  # host copies for the pipelined step loop (copy_to_host), and its event
+        self._event = None
         # neighbour lanes: threads per fluid particle in the two neighbour passes (kernels/rhs.py); each lane
         # writes its share of the pair sums into part_*, a combine kernel adds them in lane order
         self.lanes = neighbour_lanes(case.numerics.neighbour_lanes, nf, dev)
@@ -253,7 +254,8 @@ class SolverDeltaLES:
 
     def _reorder_launches(self, state):
         nf = self.model.n_fluid
-        wp.launch(reorder.cell_keys, nf, inputs=[self.prm, state.x, self.ncx, self.sort_keys, self.sort_perm])
+        wp.launch(reorder.cell_keys, nf, inputs=[self.prm, state.x, self.ncx, state.t, self.sp.t_end, self.sort_keys,
+                                                 self.sort_perm])
         wp.utils.radix_sort_pairs(self.sort_keys, self.sort_perm, nf)
         wp.launch(reorder.gather_state, nf, inputs=[self.sort_perm, state.x, state.u, state.rho, state.mass, state.pid,
                                                     self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid])
@@ -331,7 +333,11 @@ class SolverDeltaLES:
         for k, src in (("ring", self.ring), ("rows", self.rows), ("snap_count", self.snap_count),
                        ("snap_t", self.snap_t), ("snap_step", self.snap_step), ("t", state.t), ("step", state.step)):
             wp.copy(m[k], src)
-        return wp.record_event() if wp.get_device(self.device).is_cuda else None
+        if not wp.get_device(self.device).is_cuda:
+            return None
+        if self._event is None:
+            self._event = wp.Event(self.device)
+        return wp.record_event(self._event)
 
     def wait_host(self, event):
         """Wait until the copies of ``copy_to_host`` have landed (the steps queued after them keep running)."""
