@@ -92,6 +92,19 @@ def test_pipelined_loop_writes_the_same_run(tmp_path):
         assert np.array_equal(ca[k], cb[k]), k
 
 
+def test_pipeline_switch_from_the_environment(tmp_path, monkeypatch, heave_case):
+    """WARPSPH_PIPELINE=on|off sets the loop where no option reaches (studies); anything else is refused by name."""
+    from warpsph.simulation import Simulation
+    case = heave_case(**{"numerics.N": 8, "run.periods": 0.01})
+    assert Simulation(case, out=str(tmp_path / "a.h5"), device="cpu").pipeline is False  # CPU default: as capture
+    monkeypatch.setenv("WARPSPH_PIPELINE", "on")
+    assert Simulation(case, out=str(tmp_path / "b.h5"), device="cpu").pipeline is True
+    assert Simulation(case, out=str(tmp_path / "c.h5"), device="cpu", pipeline=False).pipeline is False
+    monkeypatch.setenv("WARPSPH_PIPELINE", "yes")
+    with pytest.raises(ValueError, match="WARPSPH_PIPELINE = 'yes': must be 'on' or 'off'"):
+        Simulation(case, out=str(tmp_path / "d.h5"), device="cpu")
+
+
 def test_sigkill_leaves_readable_file(tmp_path):
     out = tmp_path / "k.h5"
     cmd = [sys.executable, "-m", "warpsph"] + _small(["--periods", "5", "--out", str(out)])

@@ -108,7 +108,8 @@ class Simulation:
     """One run of a case: ``Simulation(case, out="run.h5").run()``.
 
     capture: replay the step as a graph (default on CUDA; on the CPU eager launches are as fast for small N).
-    pipeline: overlap the output of one batch of steps with the next batch (default: as capture).
+    pipeline: overlap the output of one batch of steps with the next batch (default: the environment variable
+    WARPSPH_PIPELINE = on|off if set, else as capture).
     """
 
     def __init__(self, case, out="run.h5", device="auto", resume=False, quiet=False, capture=None,
@@ -139,7 +140,12 @@ class Simulation:
         if capture is None:
             capture = self.device.startswith("cuda")
         self.capture = capture
-        self.pipeline = capture if pipeline is None else bool(pipeline)
+        if pipeline is None:  # WARPSPH_PIPELINE=on|off sets the default where no option reaches (studies, tools)
+            env = os.environ.get("WARPSPH_PIPELINE", "").strip().lower()
+            if env not in ("", "on", "off"):
+                raise ValueError(f"WARPSPH_PIPELINE = {env!r}: must be 'on' or 'off' (or unset: as capture)")
+            pipeline = capture if env == "" else env == "on"
+        self.pipeline = bool(pipeline)
         # poll so that neither the ring buffer nor the snapshot slots can overflow between two polls
         # Δt never exceeds the acoustic bound, so a snapshot interval spans at least interval/Δt_c steps; pipelined,
         # a batch's snapshot slots are read after the next batch ran, so two batches must fit the 8 slots
