@@ -123,6 +123,48 @@ def test_interrupted_study_resumes_and_skips_finished_members(tmp_path):
     assert rc == 2
 
 
+def test_study_from_an_earlier_version_resumes(tmp_path):
+    """A study written before a key joined the case format (here numerics.les_artificial_viscosity, session 6; left
+    at its default) resumes: the manifest's hashes, the member files' cases and the checkpoints lack the key, and
+    neither the study nor the run refuses them as another case. Emulated by removing the key from everything the
+    first invocation recorded, then running the same command again."""
+    import h5py
+
+    out = tmp_path / "st"
+    assert main(_ens(out, "--max-steps", "40", realisations=2)) == 0
+    mp = out / study.MANIFEST
+    man = _json(mp)
+    assert [m["status"] for m in man["members"]] == ["interrupted"] * 2
+
+    def old(d):
+        d = json.loads(json.dumps(d))
+        del d["numerics"]["les_artificial_viscosity"]
+        return d
+
+    man["case"]["dict"] = old(man["case"]["dict"])
+    _, cases = study.plan_study("ensemble", CASE, [15], 2, 0.01, periods=0.2)
+    for m, cd in zip(man["members"], cases):
+        m["case_sha256"] = study._case_hash(old(cd))
+        f = out / m["file"]
+        with h5py.File(f, "r+") as h:
+            cj = old(json.loads(h["case_json"][()]))
+            del h["case_json"]
+            h["case_json"] = json.dumps(cj)
+        ck = out / (m["file"] + ".ckpt.npz")
+        data = dict(np.load(ck))
+        data["case_json"] = np.array(json.dumps(old(json.loads(str(data["case_json"])))))
+        np.savez(ck, **data)
+    with open(mp, "w", encoding="utf-8") as fh:
+        json.dump(man, fh)
+    assert main(_ens(out, realisations=2)) == 0
+    man = _json(mp)
+    assert [m["status"] for m in man["members"]] == ["complete"] * 2
+    assert all(m["resumed"] for m in man["members"])
+    # a key that really differs still makes another study
+    assert main(_ens(out, "--set", "numerics.les_artificial_viscosity=0.1", "--set", "numerics.scheme=les-sph",
+                     realisations=2)) == 2
+
+
 @pytest.mark.parametrize("engine", ["local", "dask"])
 def test_failed_member_is_reported_and_others_complete(tmp_path, engine):
     if engine == "dask":

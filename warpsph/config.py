@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import json
 import math
 import numbers
 import os
@@ -1209,6 +1210,20 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
     if errors:
         raise CaseError.combine(errors)
     return case
+
+
+def drop_added_defaults(case_dict: Mapping[str, Any], reference: Mapping[str, Any]) -> dict:
+    """A copy of `case_dict` without the keys that `reference` (a case dict written by an earlier version, e.g. in
+    a checkpoint, a run file or a study manifest) lacks and that are at their defaults: a key added to the format
+    later, left at its default, does not make another case (resuming such runs and studies must keep working)."""
+    out = json.loads(json.dumps(case_dict))
+    for sec, keys in SCHEMA.items():
+        if sec not in out or sec not in reference or not isinstance(reference[sec], Mapping):
+            continue
+        for k, spec in keys.items():
+            if k not in reference[sec] and k in out[sec] and out[sec][k] == spec.default:
+                del out[sec][k]
+    return out
 
 
 def load_case(path: str | os.PathLike, overrides: Optional[Mapping[str, Any]] = None) -> Case:

@@ -205,15 +205,12 @@ class Simulation:
         mine = json.loads(json.dumps(self.case.to_dict()))
         saved["run"].pop("periods", None), mine["run"].pop("periods", None)
         saved["run"].pop("t_end", None), mine["run"].pop("t_end", None)
-        from warpsph.config import SCHEMA
+        from warpsph.config import drop_added_defaults
 
         legacy = saved.get("numerics", {}).get("ale_terms")
         if isinstance(legacy, bool):  # before session 2, ale_terms was a switch: false = "none", true = "pair"
             saved["numerics"]["ale_terms"] = "pair" if legacy else "none"
-        for sec, keys in SCHEMA.items():  # keys added to the format after the checkpoint, at their defaults
-            for k, spec in keys.items():
-                if sec in saved and sec in mine and k not in saved[sec] and mine[sec].get(k) == spec.default:
-                    mine[sec].pop(k, None)
+        mine = drop_added_defaults(mine, saved)  # keys added to the format after the checkpoint, at their defaults
         if saved != mine:
             raise ValueError("--resume: the case differs from the checkpoint's (only run.periods / run.t_end may "
                              "change on resume)")

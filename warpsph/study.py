@@ -235,8 +235,10 @@ def load_manifest(path):
         return json.load(fh)
 
 
-def _merge_existing(new, old, path):
-    """Check that an existing manifest describes the same study; carry its per-member records over."""
+def _merge_existing(new, old, path, cases=None):
+    """Check that an existing manifest describes the same study; carry its per-member records over. A member's
+    case matches when its hash does, or (`cases`: the planned case dicts) when it does once the keys the old
+    manifest's case lacks and that are at their defaults are left out (a key added to the format since)."""
     d_new, d_old = new["definition"], old.get("definition", {})
     diffs = [f"{k}: {d_old.get(k)!r} -> {d_new.get(k)!r}" for k in ("kind", "N", "realisations", "noise",
                                                                       "t_end", "base_seed")
@@ -244,10 +246,17 @@ def _merge_existing(new, old, path):
              and not (k == "realisations" and d_new.get("kind") == d_old.get("kind") == "ensemble"
                       and int(d_new[k]) > int(d_old.get(k) or 0))]  # an ensemble may grow
     if not diffs:
-        for m_new, m_old in zip(new["members"], old.get("members", [])):
-            if m_new.get("case_sha256") != m_old.get("case_sha256"):
-                diffs.append(f"{m_new['name']}: its case differs from the recorded one (case file or --set changed?)")
-                break
+        ref = old.get("case", {}).get("dict")
+        for j, (m_new, m_old) in enumerate(zip(new["members"], old.get("members", []))):
+            if m_new.get("case_sha256") == m_old.get("case_sha256"):
+                continue
+            if cases is not None and isinstance(ref, dict) and j < len(cases):
+                from warpsph.config import drop_added_defaults
+
+                if _case_hash(drop_added_defaults(cases[j], ref)) == m_old.get("case_sha256"):
+                    continue
+            diffs.append(f"{m_new['name']}: its case differs from the recorded one (case file or --set changed?)")
+            break
     if diffs:
         raise StudyError(f"{path} was written by a different study ({'; '.join(diffs)}); re-run its own command "
                          f"(recorded in the manifest: {old.get('command')!r}) or choose another --out")
@@ -296,6 +305,10 @@ def member_file_state(path, case_dict=None, t_end=None):
     info.update(status=status, reason=reason, t_last=t_last)
     if case_dict is not None:
         mine = json.loads(json.dumps(case_dict))
+        if isinstance(saved_case, dict):  # a file written before a key was added to the format, at its default
+            from warpsph.config import drop_added_defaults
+
+            mine = drop_added_defaults(mine, saved_case)
         info["case_matches"] = saved_case == mine
         if t_end is None:
             from warpsph.config import case_from_dict
@@ -595,7 +608,7 @@ def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None
     if os.path.exists(out) and not os.path.isdir(out):
         raise StudyError(f"--out {out}: exists and is not a directory")
     if os.path.exists(mpath):
-        manifest = _merge_existing(manifest, load_manifest(mpath), mpath)
+        manifest = _merge_existing(manifest, load_manifest(mpath), mpath, cases)
     manifest["dir"] = out
     device = device or manifest.get("device_request") or "auto"
     if engine == "dask":
