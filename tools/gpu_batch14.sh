@@ -5,7 +5,8 @@
 #          at N = 50, 100, 200 (lattice and reordered order) and 400, 800;
 #          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
 #          warm machine (LANES overrides it);
-#   pipe   the pipelined step loop against the plain one at N = 50 over 0.3 T (the files must be equal; run it first);
+#   pipe   the pipelined step loop against the plain one at N = 50 over 0.3 T (the files must be equal; run it first:
+#          if they differ, the later parts of the call run with WARPSPH_PIPELINE=off);
 #   benchck the same benchmark from the ensemble's member checkpoints (the state and slot order of a real run at
 #          6–8 T: the profile of the violent flow; needs the ensemble in /tmp/ens or ENS_DIR);
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
@@ -46,13 +47,20 @@ EOF
         python3 -m warpsph run heave_tank --N 50 --periods 0.3 --quiet --pipeline $m --set output.snapshot_every=0.02 \
           --out /tmp/pipe_$m.h5 --overwrite >> "$L" 2>&1
       done
-      python3 - >> "$L" 2>&1 <<'EOF'
+      res=$(python3 - 2>&1 <<'EOF'
 import h5py, numpy as np
 a, b = h5py.File("/tmp/pipe_on.h5", "r"), h5py.File("/tmp/pipe_off.h5", "r")
 same = all(np.array_equal(a[g][k][()], b[g][k][()], equal_nan=True) for g in ("series", "frames") for k in a[g])
 print(f"pipelined == plain: {same} ({len(a['series']['t'])} rows, {len(a['frames']['t'])} frames, "
       f"status {a.attrs['status']}/{b.attrs['status']})")
 EOF
+)
+      echo "$res" >> "$L"
+      case "$res" in
+        *"plain: True"*) ;;
+        *) export WARPSPH_PIPELINE=off  # the later parts (and studies) run the plain loop
+           echo "pipelined loop differs or failed: WARPSPH_PIPELINE=off for the rest of this call" >> "$L" ;;
+      esac
       ;;
     benchck)
       D=/tmp/ens; mkdir -p $D
@@ -81,5 +89,5 @@ EOF
       (cd $D && tar czf - table1 | split -b 15M -d - "$OUT/table1.tgz.part") ;;
   esac
 done
-grep -E "^=== |lanes chosen|pipelined ==|^# heave|: (complete|interrupted|failed)|^\| [0-9]" "$L"
+grep -E "^=== |lanes chosen|pipelined ==|pipelined loop differs|^# heave|: (complete|interrupted|failed)|^\| [0-9]" "$L"
 ls -la "$OUT"
