@@ -176,6 +176,22 @@ class Simulation:
                     lattice_noise=c.run.lattice_noise, motion=c.motion.kind,
                     dP_note="dP = dE/T computed from the case inputs (the paper prints 42.48 W; 42.60 W/m from its inputs)")
 
+    def _due(self, t, step, steps_done, wall0, ck_steps, ck_secs):
+        """What the loop must do after a poll, in this order: "end" (t_end reached), "signal", "max_steps", "wall"
+        (wall-time limit), "checkpoint" (its cadence), or None (go on)."""
+        if t >= self.t_end * (1 - 1e-12):
+            return "end"
+        if self._stop_signal is not None:
+            return "signal"
+        if self.max_steps is not None and steps_done >= self.max_steps:
+            return "max_steps"
+        if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
+            return "wall"
+        if (ck_steps and step - self.last_ckpt_step >= ck_steps) or \
+                (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs):
+            return "checkpoint"
+        return None
+
     def _batch(self):
         """Launch (or replay) `poll_every` steps; nothing is read back."""
         for _ in range(self.poll_every):
@@ -316,14 +332,14 @@ class Simulation:
                 if self.capture:
                     self.solver.capture(self.state)
                 sol, batch = self.solver, self._batch
+                t_known = float(self.state.t.numpy()[0])  # the start time, read before anything is queued
                 batch()
                 steps_done += self.poll_every
                 pending = sol.copy_to_host(self.state)
-                t_known = float(self.state.t.numpy()[0])
                 while True:
                     # pipelined: the next batch runs while this one's output is written — not past max_steps, and
-                    # not where this batch and the next could reach t_end, so that the steps after t_end (no-ops,
-                    # which may still reorder the slots) are those of the plain loop and the final row is its own
+                    # not where this batch and the next could reach t_end, so that the steps after t_end (no-ops)
+                    # are those of the plain loop and the final row is its own
                     ahead = (self.pipeline and (self.max_steps is None or steps_done < self.max_steps)
                              and t_known + 2 * self.poll_every * self.dt_max < self.t_end * (1 - 1e-12))
                     if ahead:
@@ -333,35 +349,28 @@ class Simulation:
                     self._poll(host=True)
                     t, step = sol.host_clock()
                     t_known = t
-                    stop = (t >= self.t_end * (1 - 1e-12) or self._stop_signal is not None
-                            or (self.max_steps is not None and steps_done >= self.max_steps)
-                            or (self.wall_limit is not None and time.time() - wall0 > self.wall_limit)
-                            or (ck_steps and step - self.last_ckpt_step >= ck_steps)
-                            or (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs))
-                    if stop and ahead:  # collect the batch in flight, so that the state is the one written
+                    due = self._due(t, step, steps_done, wall0, ck_steps, ck_secs)
+                    if due and ahead:  # collect the batch in flight, so that the state is the one written
                         sol.wait_host(sol.copy_to_host(self.state))
                         self._poll(host=True)
                         t, step = sol.host_clock()
                         ahead = False
+                        due = self._due(t, step, steps_done, wall0, ck_steps, ck_secs)
                     prog.update(t, steps_done, self.last_row.get("dt_bound", 0))
-                    if t >= self.t_end * (1 - 1e-12):
+                    if due == "end":
                         break
-                    if self._stop_signal is not None:
+                    if due == "checkpoint":
                         self.write_checkpoint()
-                        status, reason = "interrupted", f"signal {signal.Signals(self._stop_signal).name}; " \
-                                                        f"resume with --resume"
+                    elif due:
+                        self.write_checkpoint()
+                        if due == "signal":
+                            reason = f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
+                        elif due == "max_steps":
+                            reason = f"stopped after {steps_done} steps (max_steps)"
+                        else:
+                            reason = f"wall-time limit {self.wall_limit} s reached"
+                        status = "interrupted"
                         break
-                    if self.max_steps is not None and steps_done >= self.max_steps:
-                        self.write_checkpoint()
-                        status, reason = "interrupted", f"stopped after {steps_done} steps (max_steps)"
-                        break
-                    if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
-                        self.write_checkpoint()
-                        status, reason = "interrupted", f"wall-time limit {self.wall_limit} s reached"
-                        break
-                    if (ck_steps and step - self.last_ckpt_step >= ck_steps) or \
-                            (ck_secs and time.time() - self.last_ckpt_wall >= ck_secs):
-                        self.write_checkpoint()
                     if not ahead:
                         batch()
                         steps_done += self.poll_every

@@ -56,20 +56,20 @@ class _Reducer:
 
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
-LANE_MAX_FLUID = 20_000  # auto lanes: split the neighbour walk below this many fluid particles (docs/performance.md:
+LANE_MAX_PARTICLES = 20_000  # auto lanes: split a neighbour walk over fewer particles than this (docs/performance.md:
 # H200, 2026-12-12: 9 lanes 1.05 against 1.53 ms per step at N = 50 (8 362 fluid), 1.60 against 1.55 at N = 100)
 
 
 def neighbour_lanes(requested, n_fluid, device):
     """Threads per fluid particle in the neighbour passes: `requested` if > 0 (1 or kernels.neighbors.LANES_2D);
-    else (auto) 1 on the CPU and, on a GPU, one per cell of the 3 × 3 neighbourhood below LANE_MAX_FLUID particles
+    else (auto) 1 on the CPU and, on a GPU, one per cell of the 3 × 3 neighbourhood below LANE_MAX_PARTICLES particles
     (above, the passes are throughput-bound and the lanes' extra loads and combine cost more than they save).
 
     One thread per particle walks the ~144 candidates of its 9 cells as a serial chain of dependent loads; below
     ~10^5 particles that chain, not the GPU's throughput, sets the time of a pass (kernels/neighbors.py)."""
     if requested > 0:
         return int(requested)
-    if not wp.get_device(device).is_cuda or n_fluid >= LANE_MAX_FLUID:
+    if not wp.get_device(device).is_cuda or n_fluid >= LANE_MAX_PARTICLES:
         return 1
     return int(neighbors.LANES_2D)
 
@@ -323,17 +323,14 @@ class SolverDeltaLES:
         (page-locked on a GPU, so the copies are asynchronous) behind the work launched so far; returns what
         ``wait_host`` waits on. The step loop launches the next steps and only then waits, so the device never
         idles while the host writes the output (warpsph.simulation, issue 7)."""
+        srcs = {name: getattr(self, name) for name in ("ring", "rows", "snap_count", "snap_t", "snap_step")}
+        srcs.update(t=state.t, step=state.step)
+        cuda = wp.get_device(self.device).is_cuda
         if self._mirror is None:
-            pinned = wp.get_device(self.device).is_cuda
-            mk = lambda a: wp.empty(a.shape, dtype=a.dtype, device="cpu", pinned=pinned)  # noqa: E731
-            self._mirror = {"ring": mk(self.ring), "rows": mk(self.rows), "snap_count": mk(self.snap_count),
-                            "snap_t": mk(self.snap_t), "snap_step": mk(self.snap_step), "t": mk(state.t),
-                            "step": mk(state.step)}
-        m = self._mirror
-        for k, src in (("ring", self.ring), ("rows", self.rows), ("snap_count", self.snap_count),
-                       ("snap_t", self.snap_t), ("snap_step", self.snap_step), ("t", state.t), ("step", state.step)):
-            wp.copy(m[k], src)
-        if not wp.get_device(self.device).is_cuda:
+            self._mirror = {k: wp.empty(a.shape, dtype=a.dtype, device="cpu", pinned=cuda) for k, a in srcs.items()}
+        for k, a in srcs.items():
+            wp.copy(self._mirror[k], a)
+        if not cuda:
             return None
         if self._event is None:
             self._event = wp.Event(self.device)

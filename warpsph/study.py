@@ -36,6 +36,7 @@ import uuid
 import numpy as np
 
 from warpsph.analysis import _jsonable as _analysis_jsonable
+from warpsph.config import drop_added_defaults
 
 __all__ = [
     "StudyError", "ENGINES", "KINDS", "MANIFEST", "RESULTS_JSON", "RESULTS_MD", "CURVES", "DASK_HINT",
@@ -251,8 +252,6 @@ def _merge_existing(new, old, path, cases=None):
             if m_new.get("case_sha256") == m_old.get("case_sha256"):
                 continue
             if cases is not None and isinstance(ref, dict) and j < len(cases):
-                from warpsph.config import drop_added_defaults
-
                 if _case_hash(drop_added_defaults(cases[j], ref)) == m_old.get("case_sha256"):
                     continue
             diffs.append(f"{m_new['name']}: its case differs from the recorded one (case file or --set changed?)")
@@ -306,8 +305,6 @@ def member_file_state(path, case_dict=None, t_end=None):
     if case_dict is not None:
         mine = json.loads(json.dumps(case_dict))
         if isinstance(saved_case, dict):  # a file written before a key was added to the format, at its default
-            from warpsph.config import drop_added_defaults
-
             mine = drop_added_defaults(mine, saved_case)
         info["case_matches"] = saved_case == mine
         if t_end is None:
