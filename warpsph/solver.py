@@ -56,8 +56,10 @@ class _Reducer:
 
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
-LANE_MAX_PARTICLES = 20_000  # auto lanes: split a neighbour walk over fewer particles than this (docs/performance.md:
-# H200, 2026-12-12: 9 lanes 1.05 against 1.53 ms per step at N = 50 (8 362 fluid), 1.60 against 1.55 at N = 100)
+LANE_MAX_PARTICLES = 60_000  # auto lanes: split a neighbour walk over fewer particles than this (docs/performance.md,
+# H200, 2026-12-12, session 7: 9 lanes 0.96 against 1.49 ms per step at N = 50 (8 362 fluid), 1.48 against 1.52 at
+# N = 100 (33 342) on the lattice and 1.63 against 2.00 ms on a real run's state at 8 T; 3.98 against 2.65 ms at
+# N = 200 (133 582). The crossover lies between the last two sizes, unmeasured; 60 000 is near their geometric middle, 67 000.)
 
 
 def neighbour_lanes(requested, n_fluid, device):

@@ -639,9 +639,12 @@ def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None
         manifest["invocations"].append(inv)
         manifest["status"] = "running" if todo else _study_status(manifest["members"])
         _save_manifest(mpath, manifest)
-        n_skip = len(manifest["members"]) - len(todo)
+        # the skipped members by why they are skipped ("2 skipped: 2 complete"; failed ones only without --retry-failed)
+        n_done = sum(st == "complete" for st, _ in states)
+        n_failed = len(manifest["members"]) - len(todo) - n_done
+        why = f"{n_done} complete" + (f", {n_failed} failed (--retry-failed runs them again)" if n_failed else "")
         log(f"warpsph study: {manifest['kind']} of {manifest['case']['name']!r}, {len(manifest['members'])} members "
-            f"in {out}: {len(todo)} to run, {n_skip} skipped (complete{', failed' if not retry_failed else ''})")
+            f"in {out}: {len(todo)} to run, {len(manifest['members']) - len(todo)} skipped: {why}")
         by_index = {m["index"]: m for m in manifest["members"]}
 
         def on_result(res):
