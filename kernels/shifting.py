@@ -3,7 +3,8 @@
     δu_i* = −Ma l c0 Σ_j [1 + R (W_ij/W(Δr))^n] ∇_i W_ij V_j      (raw sum from the gradients pass)
     λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
-    then the cap  |δu_i| ≤ max_{j∈F} |u_ij| / 2                       (projection first, then cap: spec §2.6)
+    then the cap  |δu_i| ≤ β max_{j∈F} |u_ij|, β = 1/2 in (37)         (projection first, then cap: spec §2.6)
+                                                   (numerics.shifting_cap; the tank at rest needs β ≤ 1/4, docs/walls.md)
 Dummy particles have δu = 0; les-sph has no shifting.
 """
 import warp as wp
@@ -63,7 +64,7 @@ def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.arr
             # opens voids along the bottom under tension (numerical cavitation, docs/walls.md).
             d = clip_into_walls(prm, x[i], d, prm.shift_wall_clip)
         mag = wp.length(d)
-        cap = 0.5 * uij_max[i]
+        cap = prm.shift_cap * uij_max[i]
         if mag > cap:
             if mag > 0.0:
                 d = d * (cap / mag)

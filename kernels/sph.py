@@ -43,6 +43,7 @@ class SPHParams:
     ale_terms: int  # ALE_NONE, ALE_PAIR or ALE_GRADIENT: the shifting terms C^δu, M^δu of (33)
     ale_free_surface: int  # 0: no ALE terms for free-surface / vicinity particles (diagnostic)
     ale_sun: int  # 1: add −ρ_i u_i Σ δu_ji·∇W V_j (Sun et al. 2019), spec §2.6
+    shift_cap: float  # |δu_i| ≤ shift_cap · max_j |u_ij|, the robustness cap of (37) (paper: 1/2)
     shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)
     wall_contact: int  # 1: the contact spring of boundary.wall_contact_acceleration acts within Δr/4 of a wall
     wall_tension: int  # 1: fluid–dummy pressure pairs may attract; 0: a pair in tension drops out (kernels/rhs.py)

@@ -12,7 +12,8 @@ from warpsph.solver import SolverDeltaLES
 from warpsph.state import State
 
 
-def _run(case, device, t_end, ring=200000):
+def _run(case, device, t_end, ring=200000, every=None):
+    """Step to t_end in batches of 100 steps; `every(sol, st)` is called after each batch."""
     m = build_model(case, device)
     st = State(m)
     sol = SolverDeltaLES(m, ring_capacity=ring, t_end=t_end)
@@ -23,6 +24,8 @@ def _run(case, device, t_end, ring=200000):
         r = sol.read_series()
         if r is not None:
             rows.append(r)
+        if every is not None:
+            every(sol, st)
     sol.evaluate(st)
     rows.append(sol.read_series())
     allr = {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
@@ -49,20 +52,36 @@ def _inside(st, m, tol=0.0):
 def test_hydrostatic_rest(device, case_file):
     """20 layers at rest for 0.5 s: p(y=0) within 1 % of ρ0 g H, small spurious currents, nobody leaves the tank."""
     case = load_case(case_file("hydrostatic_tank"), overrides={"numerics.N": 20, "run.t_end": 0.5})
-    m, st, sol, ser = _run(case, device, 0.5)
+    interior = []
+
+    def interior_max(sol, st):
+        f = sol.fields(st)
+        interior.append((float(np.linalg.norm(f["u"], axis=1)[f["fs"] == 0].max()), float(st.t.numpy()[0])))
+
+    m, st, sol, ser = _run(case, device, 0.5, every=interior_max)
     H, g, rho0 = case.fluid.fill_height, case.properties.g, case.properties.rho0
     pb = _bottom_pressure(sol, st, m)
     assert abs(pb - rho0 * g * H) < 0.01 * rho0 * g * H
-    # The issue asks max |u| < 0.5 % √(gH). NOT met (issue 2 stays open, docs/walls.md session 4): with the shifting
-    # and its transport continuity (the default since session 4, which keeps the heave's fluid a fluid) a spurious
-    # current of 2.44 % √(gH) in the interior and 3.3 % (series max) remains after 0.5 s (0.83 % / 3.0 % before, with
-    # the densities blind to the shifting; 0.33 % without shifting). These bounds guard against regressions of today's values.
+    # The issue's bound, max |u| < 0.5 % √(gH): on the interior (fs = 0) throughout (sampled every 100 steps,
+    # ~0.01 s) and on every particle at 0.5 s; and no growth (the second 0.25 s no stronger than the first). The
+    # hydrostatic case caps the shifting at β = 1/16 of the velocity differences (numerics.shifting_cap): with the
+    # paper's β = 1/2 a current grows ~2× per 0.15 s (2.7 % at 0.5 s; docs/walls.md, session 7). Measured (CPU,
+    # 2026-12-12): interior at most 0.47 % (no shifting: 0.44 %), 0.27 % at 0.5 s, all particles 0.38 % at 0.5 s.
+    # The free surface's own start-up transient (its top layers begin 0.16 g out of balance, docs/walls.md session
+    # 6) reaches 2.5 % at surface particles in the first 0.05 s, with or without shifting: bounded separately.
     f = sol.fields(st)
     speed = np.linalg.norm(f["u"], axis=1)
-    print(f"max |u|/sqrt(gH): interior {speed[f['fs'] == 0].max() / np.sqrt(g * H):.4f}, "
-          f"all {ser['u_max'].max() / np.sqrt(g * H):.4f}")
-    assert speed[f["fs"] == 0].max() < 0.027 * np.sqrt(g * H)
-    assert ser["u_max"].max() < 0.035 * np.sqrt(g * H)
+    c = np.sqrt(g * H)
+    u_in, t_in = max(interior)
+    print(f"max |u|/sqrt(gH): interior over the run {u_in / c:.4f} (t = {t_in:.3f} s), at 0.5 s "
+          f"{speed[f['fs'] == 0].max() / c:.4f}; all at 0.5 s {speed.max() / c:.4f}, series max {ser['u_max'].max() / c:.4f}")
+    print(" ".join(f"{t:.2f}:{u / c * 100:.2f}" for u, t in interior))
+    assert u_in < 0.005 * c
+    first = np.mean([u for u, t in interior if t <= 0.25])
+    second = np.mean([u for u, t in interior if t > 0.25])
+    assert second < 1.5 * first  # measured 1.17 (β = 1/2: the current quadruples in 0.3 s)
+    assert speed.max() < 0.005 * c
+    assert ser["u_max"].max() < 0.035 * c
     assert _inside(st, m)
     # energy: the tank at rest dissipates less than 1e-4 ΔE over 0.5 s, and the budget closes; ΔE is the
     # paper's normaliser ρ0 L H g 2A = 6.086 J/m (the hydrostatic case has no amplitude of its own)

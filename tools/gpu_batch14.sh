@@ -12,6 +12,10 @@
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
 #          default: the default walls and numerics.wall_tension = false (issue 6: cavitation, the flat roof impact,
 #          E_diss over 4 T), WLES s each;
+#   cap    the heave at N = 100 over PCAP periods (default 4) once per shifting cap β in CAPS (default "0.125 0.25";
+#          numerics.shifting_cap, the paper's 1/2 is the ensemble's and session 5's runs): does the smaller cap that
+#          holds the tank at rest (docs/walls.md, session 7) turn the shifting's power negative at N = 100 as at N = 25-50,
+#          and what does it do to the rate and the split? WCAP s each;
 #   ens    the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another for at most
 #          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); it resumes
 #          in place on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
@@ -77,6 +81,15 @@ EOF
           --set numerics.neighbour_lanes=$K --set output.snapshot_every=0.05 --set 'output.fields=["x","p"]' \
           --set output.series_every=4 $S --out "$OUT/les_$v" --wall-limit "${WLES:-200}" >> "$L" 2>&1
         pack les_$v les_$v
+      done ;;
+    cap)
+      K=$(lanes)
+      for b in ${CAPS:-0.125 0.25}; do
+        mkdir -p "$OUT/cap_$b"
+        python3 tools/heave_validation.py --N 100 --periods "${PCAP:-4}" --set numerics.shifting_cap=$b \
+          --set numerics.neighbour_lanes=$K --set output.snapshot_every=0.5 --set 'output.fields=["x"]' \
+          --set output.series_every=4 --t-split 4T --out "$OUT/cap_$b" --wall-limit "${WCAP:-200}" >> "$L" 2>&1
+        pack cap_$b cap_$b
       done ;;
     ens)
       # the study lives in /tmp/ens on the device (kept while the machine stays warm, so back-to-back calls resume

@@ -383,6 +383,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "shifting": _Key(_Bool(), True),
         "shifting_R": _Key(_NONNEG, 0.2),
         "shifting_n": _Key(_Num(integer=True, ge=1, le=16), 4),
+        "shifting_cap": _Key(_Num(gt=0.0, le=1.0), 0.5),  # the 1/2 of (37)'s cap; docs/walls.md, session 7
         "ale_sun2019_term": _Key(_Bool(), True),
         "wall_tension": _Key(_Bool(), True),
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
@@ -512,6 +513,7 @@ class Numerics:
     shifting: bool
     shifting_R: float
     shifting_n: int
+    shifting_cap: float
     ale_sun2019_term: bool
     wall_tension: bool
     wall_contact: bool

@@ -184,6 +184,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.wall_tension = int(bool(num.wall_tension))
     prm.wall_contact = int(bool(num.wall_contact))
     prm.shift_wall_clip = float(num.shifting_wall_clip) * dy
+    prm.shift_cap = float(num.shifting_cap)
     prm.scheme = int(SCHEME_LES_SPH) if num.scheme == "les-sph" else int(SCHEME_DELTA_LES)
     prm.lambda_fs = num.fs_lambda_fs
     prm.lambda_int = num.fs_lambda_interior
