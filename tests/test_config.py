@@ -462,3 +462,12 @@ def test_case_is_frozen():
     with pytest.raises(Exception):
         case.numerics.N = 10
     hash(case)  # all fields immutable
+
+
+def test_bad_shifting_cap():
+    """β of the shifting cap |δu| ≤ β max_j |u_ij| of (37): 0 would switch the shifting off silently, above 1 the cap
+    would allow more than the velocity differences themselves."""
+    for v in (0.0, 1.5, -0.25):
+        e = error_of({"numerics": {"shifting_cap": v}})
+        assert_names(e, "numerics.shifting_cap", repr(v), "> 0 and <= 1")
+    assert case_from_dict({"numerics": {"shifting_cap": 0.0625}}).numerics.shifting_cap == 0.0625
