@@ -239,3 +239,11 @@ def snapshot_commit(t: wp.array(dtype=wp.float64), step: wp.array(dtype=int), sn
     while nxt <= t[0]:
         nxt = nxt + interval
     snap_next[0] = nxt
+
+
+@wp.kernel
+def damp_velocity(u: wp.array(dtype=wp.vec2), dt: wp.array(dtype=wp.float64), tau: wp.float64):
+    """u ← u exp(−Δt/τ) after a step of the settling of the initial state (warpsph/settle.py); Δt read on the
+    device, so the settling loop needs no host read per step."""
+    i = wp.tid()
+    u[i] = u[i] * float(wp.exp(-dt[0] / tau))

@@ -8,6 +8,7 @@ from warpsph.analysis import covered_fraction, kernel_fill
 from warpsph.budget import derive_series
 from warpsph.config import load_case
 from warpsph.model import build_model
+from warpsph.settle import settle
 from warpsph.solver import SolverDeltaLES
 from warpsph.state import State
 
@@ -16,6 +17,7 @@ def _run(case, device, t_end, ring=200000, every=None):
     """Step to t_end in batches of 100 steps; `every(sol, st)` is called after each batch."""
     m = build_model(case, device)
     st = State(m)
+    settle(m, st)  # run.settle_time (0: nothing), as warpsph run does before t = 0
     sol = SolverDeltaLES(m, ring_capacity=ring, t_end=t_end)
     rows = []
     while float(st.t.numpy()[0]) < t_end * (1 - 1e-12):
@@ -62,13 +64,13 @@ def test_hydrostatic_rest(device, case_file):
     H, g, rho0 = case.fluid.fill_height, case.properties.g, case.properties.rho0
     pb = _bottom_pressure(sol, st, m)
     assert abs(pb - rho0 * g * H) < 0.01 * rho0 * g * H
-    # The issue's bound, max |u| < 0.5 % √(gH): on the interior (fs = 0) throughout (sampled every 100 steps,
-    # ~0.01 s) and on every particle at 0.5 s; and no growth (the second 0.25 s no stronger than the first). The
-    # hydrostatic case caps the shifting at β = 1/16 of the velocity differences (numerics.shifting_cap): with the
-    # paper's β = 1/2 a current grows ~2× per 0.15 s (2.7 % at 0.5 s; docs/walls.md, session 7). Measured (CPU,
-    # 2026-12-12): interior at most 0.47 % (no shifting: 0.44 %), 0.27 % at 0.5 s, all particles 0.38 % at 0.5 s.
-    # The free surface's own start-up transient (its top layers begin 0.16 g out of balance, docs/walls.md session
-    # 6) reaches 2.5 % at surface particles in the first 0.05 s, with or without shifting: bounded separately.
+    # The issue's bound, max |u| < 0.5 % √(gH), on every particle over the whole run (the series maximum) and on
+    # the interior (fs = 0) sampled every 100 steps (with β = 1/2 both fail: 2.6 % at 0.45 s).
+    # The hydrostatic case settles the lattice for 0.2 s before t = 0 (run.settle_time, warpsph/settle.py: without
+    # it the free surface's start-up transient reaches 2.4 %) and caps the shifting at β = 1/16 of the velocity
+    # differences (numerics.shifting_cap: with the paper's β = 1/2 a current grows ~2× per 0.15 s, 2.7 % at 0.5 s,
+    # settled or not). docs/walls.md, session 7. Measured (CPU, 2026-12-12): series max 0.31 %, interior at most
+    # 0.30 %, all particles 0.28 % at 0.5 s.
     f = sol.fields(st)
     speed = np.linalg.norm(f["u"], axis=1)
     c = np.sqrt(g * H)
@@ -77,11 +79,8 @@ def test_hydrostatic_rest(device, case_file):
           f"{speed[f['fs'] == 0].max() / c:.4f}; all at 0.5 s {speed.max() / c:.4f}, series max {ser['u_max'].max() / c:.4f}")
     print(" ".join(f"{t:.2f}:{u / c * 100:.2f}" for u, t in interior))
     assert u_in < 0.005 * c
-    first = np.mean([u for u, t in interior if t <= 0.25])
-    second = np.mean([u for u, t in interior if t > 0.25])
-    assert second < 1.5 * first  # measured 1.17 (β = 1/2: the current quadruples in 0.3 s)
     assert speed.max() < 0.005 * c
-    assert ser["u_max"].max() < 0.035 * c
+    assert ser["u_max"].max() < 0.005 * c
     assert _inside(st, m)
     # energy: the tank at rest dissipates less than 1e-4 ΔE over 0.5 s, and the budget closes; ΔE is the
     # paper's normaliser ρ0 L H g 2A = 6.086 J/m (the hydrostatic case has no amplitude of its own)

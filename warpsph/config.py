@@ -433,6 +433,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
                             r"auto|cpu|cuda|cuda:\d+"), "auto"),
         "seed": _Key(_Num(integer=True, ge=0), 0),
         "lattice_noise": _Key(_Num(ge=0.0, le=0.2), 0.0, "dr"),
+        "settle_time": _Key(_NONNEG, 0.0, "s"),  # warpsph/settle.py
     },
 }
 
@@ -631,6 +632,7 @@ class Run:
     device: str
     seed: int
     lattice_noise: float
+    settle_time: float  # s of damped settling before t = 0 (warpsph/settle.py); 0: none
 
 
 def slab_impact_speed(A: float, omega: float, gap: float) -> float:

@@ -117,6 +117,17 @@ def lattice(case):
     return fluid, eta, np.array(walls), np.array(kinds), dx, dy, dyw
 
 
+def initial_tank_acceleration(mot) -> float:
+    """a_tank(0), the vertical tank acceleration (m/s²) the initial hydrostatics and the settling use."""
+    if mot.kind == "harmonic":
+        return mot.A * mot.omega**2  # y = −A cos ωt
+    if mot.kind == "constant":
+        return mot.acceleration
+    if mot.kind == "table":
+        return float(mot.table_a[0])
+    return 0.0
+
+
 def build_model(case, device: str = "cpu", probes=None) -> Model:
     """Particles, masses and parameter structs of a case (spec §7 initial state)."""
     num = case.numerics
@@ -127,14 +138,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         rng = np.random.default_rng(case.run.seed)
         fluid = fluid + case.run.lattice_noise * dy * rng.uniform(-1.0, 1.0, size=fluid.shape)
     # initial acceleration of the tank: hydrostatics under g + a_tank(0) (spec §7)
-    if mot.kind == "harmonic":
-        a0 = mot.A * mot.omega**2
-    elif mot.kind == "constant":
-        a0 = mot.acceleration
-    elif mot.kind == "table":
-        a0 = float(mot.table_a[0])
-    else:
-        a0 = 0.0
+    a0 = initial_tank_acceleration(mot)
     g_eff0 = pr.g + a0
     p_init = pr.rho0 * g_eff0 * np.maximum(eta - fluid[:, 1], 0.0)
     rho_init = pr.rho0 + p_init / pr.c0**2

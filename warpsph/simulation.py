@@ -173,7 +173,7 @@ class Simulation:
                     mass=float(m.total_mass), rho0=c.properties.rho0, c0=c.properties.c0, nu=c.properties.nu,
                     g=c.properties.g, L=c.tank.L, D=c.tank.D, H=c.fluid.fill_height, dr=c.dr, dx=m.dx,
                     C_delta=c.numerics.C_delta, C_S=c.numerics.C_S, seed=c.run.seed,
-                    lattice_noise=c.run.lattice_noise, motion=c.motion.kind,
+                    lattice_noise=c.run.lattice_noise, settle_time=c.run.settle_time, motion=c.motion.kind,
                     dP_note="dP = dE/T computed from the case inputs (the paper prints 42.48 W; 42.60 W/m from its inputs)")
 
     def _due(self, t, step, steps_done, wall0, ck_steps, ck_secs):
@@ -310,6 +310,10 @@ class Simulation:
         resume_counts = self._load_checkpoint() if self.resume else None
         if not self.resume and os.path.exists(checkpoint_path(self.out)):
             os.remove(checkpoint_path(self.out))
+        if not self.resume:  # a resumed run continues from its checkpoint, which was settled when it started
+            from warpsph.settle import settle
+
+            settle(self.model, self.state, log=None if self.quiet else (lambda s: print(s, file=sys.stderr)))
         from warpsph.io_hdf5 import RunWriter
 
         self.writer = RunWriter(self.out, self.model, c.to_dict(), c.output.fields, self._attrs(), resume_counts)
