@@ -4,7 +4,7 @@
     λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
     then the cap  |δu_i| ≤ β max_{j∈F} |u_ij|, β = 1/2 in (37)         (projection first, then cap: spec §2.6)
-                                                   (numerics.shifting_cap; the tank at rest needs β ≤ 1/4, docs/walls.md)
+                                                   (numerics.shifting_cap; the tank at rest stays still with β = 1/16, docs/walls.md)
 Dummy particles have δu = 0; les-sph has no shifting.
 """
 import warp as wp

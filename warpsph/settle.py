@@ -53,13 +53,13 @@ def settle(model, state, log=None):
                 wp.launch(damp_velocity, model.n_fluid, inputs=[state.u, sol.dt, wp.float64(tau)])
             sol.read_series()  # keeps the ring from filling; the settling's rows are not part of the run
         u = state.u.numpy()[: model.n_fluid]
-        u_max = float(np.sqrt((u * u).sum(axis=1)).max()) if len(u) else 0.0
+        u_max = float(np.sqrt((u * u).sum(axis=1)).max())
         steps = int(state.step.numpy()[0])
         for a in (state.u, state.t, state.step, state.work, state.bound_counts):
             a.zero_()
     state.host_step = None
     info = {"settle_time": ts, "tau": tau, "steps": steps, "u_max_before_reset": u_max}
     if log is not None:
-        log(f"warpsph: settled the initial state for {ts:g} s ({info['steps']} steps, damping time {tau:g} s; "
+        log(f"warpsph: settled the initial state for {ts:g} s ({steps} steps, damping time {tau:g} s; "
             f"max speed {u_max:.3g} m/s before the reset to rest)")
     return info

@@ -640,7 +640,7 @@ def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None
         manifest["status"] = "running" if todo else _study_status(manifest["members"])
         _save_manifest(mpath, manifest)
         # the skipped members by why they are skipped ("2 skipped: 2 complete"; failed ones only without --retry-failed)
-        n_done = sum(st == "complete" for st, _ in states)
+        n_done = len(inv["skipped_complete"])
         n_failed = len(manifest["members"]) - len(todo) - n_done
         why = f"{n_done} complete" + (f", {n_failed} failed (--retry-failed runs them again)" if n_failed else "")
         log(f"warpsph study: {manifest['kind']} of {manifest['case']['name']!r}, {len(manifest['members'])} members "
