@@ -31,7 +31,7 @@ from warpsph.config import (  # noqa: E402
 )
 
 CASES = ROOT / "cases"
-SHIPPED = ["heave_tank", "heave_tank_noslip", "hydrostatic_tank", "free_decay"]
+SHIPPED = ["heave_tank", "heave_tank_noslip", "heave_tank_les_sph", "hydrostatic_tank", "free_decay"]
 
 
 def heave_dict():
@@ -107,6 +107,20 @@ def test_noslip_differs_only_in_wall():
     assert b["numerics"]["wall"] == "no-slip" and a["numerics"]["wall"] == "free-slip"
     for d in (a, b):
         d["numerics"].pop("wall")
+        d.pop("case")
+    assert a == b
+
+
+def test_les_sph_case_differs_only_in_scheme_and_artificial_viscosity():
+    """The paper's comparison scheme as shipped (Monaghan 1994 + SPS with α = 0.1, docs/walls.md session 9) runs the
+    same tank, fill, fluid, motion, time step and output as heave_tank."""
+    a = load_case(CASES / "heave_tank.toml").to_dict()
+    b = load_case(CASES / "heave_tank_les_sph.toml").to_dict()
+    assert (b["numerics"]["scheme"], b["numerics"]["les_artificial_viscosity"]) == ("les-sph", 0.1)
+    assert (a["numerics"]["scheme"], a["numerics"]["les_artificial_viscosity"]) == ("delta-les-sph", 0.0)
+    for d in (a, b):
+        d["numerics"].pop("scheme")
+        d["numerics"].pop("les_artificial_viscosity")
         d.pop("case")
     assert a == b
 

@@ -183,17 +183,17 @@ def _largest_drop(ser, T, window):
 
 
 @pytest.mark.slow
-def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(heave_case, heave_run):
-    """Issue 6 (paper §VII.B, Fig. 5–8): the classical scheme (les-sph, with Monaghan's artificial viscosity α = 0.1
-    and the default walls, which hold tension) keeps the fluid on the bottom in tension until it cavitates
-    numerically and separates; the slab then hits the roof flat and E_diss (28) falls at once, like the 1D model's
-    first step (2.28 ΔE). δ-LES-SPH (the module's N = 25 run) keeps the fluid together and shows no such step.
-    Measured 2026-12-13 at N = 25 over 0.7 T (31 s): covered 1.00 up to 0.45 T, 0.18 at 0.50 T; 571 particles below
-    −5 kPa at 0.45 T; E_diss (28) −1.65 ΔE within 0.05 T, ending at 0.63 T; closure 0.068 ΔE. δ-LES-SPH: largest
-    0.05 T fall 0.34 ΔE, at 0.655 T (docs/walls.md, session 8; N = 50: separation 0.40–0.45 T, impact 0.53 T; paper at N = 200
-    0.385 and 0.462 T)."""
-    case = heave_case(**{"numerics.N": 25, "run.periods": 0.7, "numerics.scheme": "les-sph",
-                         "numerics.les_artificial_viscosity": 0.1})
+def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, heave_run):
+    """Issue 6 (paper §VII.B, Fig. 5–8): the classical scheme as shipped (cases/heave_tank_les_sph.toml: les-sph
+    with Monaghan's artificial viscosity α = 0.1 and the default walls, which hold tension) keeps the fluid on the
+    bottom in tension until it cavitates numerically and separates; the slab then hits the roof flat and E_diss (28)
+    falls at once, like the 1D model's first step (2.28 ΔE). δ-LES-SPH (the module's N = 25 run) keeps the fluid
+    together and shows no such step. Measured 2026-12-13 at N = 25 over 0.7 T (31 s): covered 1.00 up to 0.45 T,
+    0.18 at 0.50 T; 571 particles below −5 kPa at 0.45 T; E_diss (28) −1.65 ΔE within 0.05 T, ending at 0.63 T;
+    closure 0.068 ΔE. δ-LES-SPH: largest 0.05 T fall 0.34 ΔE, at 0.655 T (docs/walls.md, session 8). Separation and
+    impact at N = 25 / 50 / 100: 0.45–0.50 / 0.40–0.45 / 0.35–0.40 T and 0.60 / 0.53 / 0.49–0.50 T (N = 100 on the
+    GPU, session 9); paper at N = 200 0.385 and 0.462 T."""
+    case = load_case(case_file("heave_tank_les_sph"), overrides={"numerics.N": 25, "run.periods": 0.7})
     T, L, dr = case.motion.period, case.tank.L, case.dr
     samples = []
 
