@@ -6,7 +6,12 @@ Prints, every `--every` periods in [from, to]: Ê_K, E_C, E_diss from the energi
 evaluation of the dissipated energy"), E_diss from the powers (42) and the closure residual ε, all in ΔE; then the
 lowest value of the E_C-less reading in the window and when. A flat impact that stores the slab's kinetic energy
 as compression shows as a sudden drop of the E_C-less reading; it stays a drop only if the compression energy is
-then dissipated, not returned to the flow (an elastic rebound).
+then dissipated, not returned to the flow (an elastic rebound). Two more columns tell a rebound from a loss: the
+tank-frame vertical velocity of the centre of mass v̂_G = Mv̂_G/M (m/s) and the work of the inertial force since
+`--from`, −∫M a_tank v̂_G dt (ΔE: positive while the fluid falls towards the roof with the tank decelerating, negative
+when a rebounding slab climbs back against it); the summary gives the restitution of the centre of mass,
+e = −(most negative v̂_G after the fastest approach)/(fastest approach), and the work the recoiling fluid gives back
+to the inertial force (energy of the slab that the impact did not take: it is not in E_diss).
 """
 import argparse
 import os
@@ -27,18 +32,30 @@ def scan(path, t0, t1, every):
         ek, ec = s["E_K"][()] / dE, s["E_C"][()] / dE
         e28, e42, eps = s["E_diss_28"][()] / dE, s["E_diss"][()] / dE, s["eps"][()] / dE
         e28m = e28 - (ec - ec[0])
+        vg = s["Mv_G"][()] / a["mass"]
+        # the inertial term of (28), ∫ M a_tank v̂_G dt (trapezoid over the rows), as work done on the fluid
+        p_in = -s["a_tank"][()] * s["Mv_G"][()] / dE
+        w_in = np.concatenate([[0.0], np.cumsum(0.5 * (p_in[1:] + p_in[:-1]) * np.diff(s["t"][()]))])
+        w_in -= w_in[min(np.searchsorted(t, t0), len(t) - 1)]
         print(f"{path}: {a['status']}, scheme {a.get('scheme', '?')}, N = {a['N']}")
-        print("| t/T | Ê_K | E_C | E_diss (28) | (28) without E_C | E_diss (42) | ε |")
-        print("|---|---|---|---|---|---|---|")
+        print("| t/T | Ê_K | E_C | E_diss (28) | (28) without E_C | E_diss (42) | ε | v̂_G m/s | inertial work |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for tt in np.arange(t0, t1 + 1e-9, every):
             j = min(np.searchsorted(t, tt), len(t) - 1)
             print(f"| {t[j]:.3f} | {ek[j]:.3f} | {ec[j]:.3f} | {e28[j]:+.3f} | {e28m[j]:+.3f} | {e42[j]:+.3f} | "
-                  f"{eps[j]:+.3f} |")
+                  f"{eps[j]:+.3f} | {vg[j]:+.2f} | {w_in[j]:+.3f} |")
         m = (t >= t0) & (t <= t1)
         if m.any():
             k = np.argmin(e28m[m])
             print(f"lowest (28) without E_C in [{t0:g}, {t1:g}] T: {e28m[m][k]:+.3f} ΔE at t/T = {t[m][k]:.4f}; "
                   f"at {t1:g} T: {e28m[m][-1]:+.3f} ΔE")
+            i = np.argmax(vg[m])  # the fastest approach to the roof (v̂_G > 0: upwards, towards it)
+            after = vg[m][i:]
+            if vg[m][i] > 0 and after.min() < 0:
+                k2 = i + np.argmin(after)
+                print(f"centre of mass: approach {vg[m][i]:+.2f} m/s at {t[m][i]:.4f} T, recoil {vg[m][k2]:+.2f} m/s at "
+                      f"{t[m][k2]:.4f} T: restitution e = {-vg[m][k2] / vg[m][i]:.2f}; the recoiling fluid gives "
+                      f"{w_in[m][i:].max() - w_in[m][-1]:.3f} ΔE back to the inertial force by {t1:g} T")
 
 
 def main(argv=None):
