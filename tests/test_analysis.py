@@ -12,6 +12,7 @@ from warpsph.analysis import (
     detect_impacts,
     energy_split,
     format_report,
+    impact_recoil,
     kernel_fill,
     main,
     parse_time,
@@ -291,6 +292,18 @@ def test_energy_split():
         energy_split(t, comps, 2.5)
     with pytest.raises(AnalysisError, match="samples"):
         energy_split(t, {"E_V": t[:10]}, 1.0)
+
+
+def test_impact_recoil_of_a_bouncing_and_a_sticking_slab():
+    """A slab of mass 3 kg/m falling onto the roof: v̂_G ramps to 3 m/s at t = 1, then either bounces to −1.5 m/s
+    (e = 0.5 exactly), coasts to t = 1.2 and is brought back by the inertial force, or stops and stays (e: NaN, no recoil)."""
+    t = np.linspace(0.0, 2.0, 2001)
+    bounce = np.select([t <= 1.0, t <= 1.2], [3.0 * t, np.full_like(t, -1.5)], -1.5 + 1.5 * (t - 1.2))
+    r = impact_recoil(t, 3.0 * bounce, 3.0)
+    assert (r["approach"], r["t_approach"], r["recoil"]) == pytest.approx((3.0, 1.0, -1.5), abs=1e-12)
+    assert r["e"] == pytest.approx(0.5, abs=1e-12)
+    stick = np.where(t <= 1.0, 3.0 * t, 0.0)
+    assert math.isnan(impact_recoil(t, 3.0 * stick, 3.0)["e"])
 
 
 def test_turbulence_scales_paper_numbers():

@@ -4,7 +4,8 @@ stays a fluid over 4 T at N = 12 (with and without particle shifting; docs/walls
 import numpy as np
 import pytest
 
-from warpsph.analysis import bottom_contact, covered_fraction, kernel_fill
+from warpsph.analysis import bottom_contact, covered_fraction, impact_recoil, kernel_fill
+from warpsph.ballistic import ballistic_closed_form
 from warpsph.budget import derive_series
 from warpsph.config import load_case
 from warpsph.model import build_model
@@ -201,7 +202,7 @@ def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, he
         f = sol.fields(st)
         samples.append((float(st.t.numpy()[0]) / T, *bottom_contact(f["x"], L, dr), int(np.sum(f["p"] < -5000.0))))
 
-    _, _, _, ser = _run(case, "cpu", case.run_end_time, every=sample, batch=20)
+    m, _, _, ser = _run(case, "cpu", case.run_end_time, every=sample, batch=20)
     tt, cov, _, n_cav = (np.array(c) for c in zip(*samples))
     assert cov[tt <= 0.40].min() >= 0.9  # held to the bottom through the first half of the tension phase
     assert cov[(tt >= 0.55) & (tt <= 0.6)].max() < 0.3  # and lifted off by 0.55 T
@@ -211,6 +212,16 @@ def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, he
     assert drop > 1.0 * case.dE and 0.5 < t_drop < 0.7  # the flat impact: a sudden, lasting loss
     assert ser["E_diss_28"][-1] < -1.5 * case.dE  # lasting: no elastic rebound gives it back by 0.7 T
     assert np.abs(ser["eps"]).max() < 0.15 * case.dE
+    # the slab reaches the roof at about the 1D model's relative speed ωA(1 − cos θ) = 0.669 ωA (3.04 m/s; measured
+    # 2.83 here, 3.02–3.13 at N = 50–100), then recoils (e = 0.39 here, 0.69–0.76 at N = 50–100, where the paper's
+    # first step implies e ≈ 0: docs/walls.md, session 9)
+    mo, fl = case.motion, case.fluid
+    v_1d = ballistic_closed_form(mo.A, mo.omega, case.tank.D, fl.fill_height, L=L).v_rel[0]
+    w = (ser["t"] > 0.5 * T) & (ser["t"] < 0.7 * T)
+    r = impact_recoil(ser["t"][w] / T, ser["Mv_G"][w], m.total_mass)
+    print(f"les-sph: slab at the roof {r['approach']:.2f} m/s at t/T = {r['t_approach']:.3f} (1D model {v_1d:.2f}), "
+          f"recoil {r['recoil']:.2f} m/s, e = {r['e']:.2f}")
+    assert 0.85 * v_1d < r["approach"] < 1.05 * v_1d
     _, _, _, ser_d, _, _ = heave_run
     drop_d, t_d = _largest_drop(ser_d, T, 0.05)
     print(f"delta-les-sph: largest E_diss fall in 0.05 T {drop_d / case.dE:.2f} dE at t/T = {t_d:.3f}")

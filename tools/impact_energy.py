@@ -21,6 +21,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
+from warpsph.analysis import impact_recoil  # noqa: E402
 from warpsph.io_hdf5 import open_run  # noqa: E402
 
 
@@ -49,13 +50,12 @@ def scan(path, t0, t1, every):
             k = np.argmin(e28m[m])
             print(f"lowest (28) without E_C in [{t0:g}, {t1:g}] T: {e28m[m][k]:+.3f} ΔE at t/T = {t[m][k]:.4f}; "
                   f"at {t1:g} T: {e28m[m][-1]:+.3f} ΔE")
-            i = np.argmax(vg[m])  # the fastest approach to the roof (v̂_G > 0: upwards, towards it)
-            after = vg[m][i:]
-            if vg[m][i] > 0 and after.min() < 0:
-                k2 = i + np.argmin(after)
-                print(f"centre of mass: approach {vg[m][i]:+.2f} m/s at {t[m][i]:.4f} T, recoil {vg[m][k2]:+.2f} m/s at "
-                      f"{t[m][k2]:.4f} T: restitution e = {-vg[m][k2] / vg[m][i]:.2f}; the recoiling fluid gives "
-                      f"{w_in[m][i:].max() - w_in[m][-1]:.3f} ΔE back to the inertial force by {t1:g} T")
+            r = impact_recoil(t[m], s["Mv_G"][()][m], a["mass"])
+            if np.isfinite(r["e"]):
+                i = np.searchsorted(t[m], r["t_approach"])
+                print(f"centre of mass: approach {r['approach']:+.2f} m/s at {r['t_approach']:.4f} T, recoil "
+                      f"{r['recoil']:+.2f} m/s at {r['t_recoil']:.4f} T: restitution e = {r['e']:.2f}; the recoiling "
+                      f"fluid gives {w_in[m][i:].max() - w_in[m][-1]:.3f} ΔE back to the inertial force by {t1:g} T")
 
 
 def main(argv=None):

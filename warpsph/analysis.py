@@ -617,6 +617,21 @@ def bottom_contact(x, L, dr):
     return covered, float(gap.max() / dr) if gap.size else float("nan")
 
 
+def impact_recoil(t, Mv, M):
+    """The centre of mass across one impact, from the tank-frame vertical momentum series `Mv` (M v̂_G) at times `t`
+    over a window that holds the impact: the fastest approach (largest v̂_G = Mv/M, towards the roof: up) and the
+    most negative v̂_G after it (the recoil), with the restitution e = −recoil/approach. e ≈ 0 for the perfectly
+    inelastic impact of the 1D model (Sec. VII.C), 1 for an elastic bounce; NaN when the fluid does not come back
+    down inside the window (issue 6: les-sph's slab bounces off the roof, docs/walls.md, session 9). Returns a dict
+    (approach, t_approach, recoil, t_recoil, e), velocities in m/s."""
+    v = np.asarray(Mv, dtype=np.float64) / M
+    i = int(np.argmax(v))
+    k = i + int(np.argmin(v[i:]))
+    out = {"approach": float(v[i]), "t_approach": float(t[i]), "recoil": float(v[k]), "t_recoil": float(t[k])}
+    out["e"] = -out["recoil"] / out["approach"] if out["approach"] > 0 and out["recoil"] < 0 else float("nan")
+    return out
+
+
 def covered_fraction(x, L, D, dr) -> float:
     """Fraction of the tank [0, L] × [0, D] whose 4Δr cells hold at least one of the particles `x` (n, 2): H/D for
     the fluid at rest, 1 when the particles are spread over the whole tank (docs/walls.md, session 3)."""
