@@ -96,10 +96,9 @@ EOF
         pack cap_$b cap_$b
       done ;;
     n200)
-      D=/tmp/n200; mkdir -p $D
+      D=/tmp/n200; mkdir -p $D; Z=${N200_TGZ:-out/next/heave_N200_fields.tgz}
       if [ ! -f $D/heave_N200_fields.h5 ]; then
-        if [ -f "${N200_TGZ:-out/next/heave_N200_fields.tgz}" ]; then tar xzf "${N200_TGZ:-out/next/heave_N200_fields.tgz}" -C $D
-        else cat "${N200_TGZ:-out/next/heave_N200_fields.tgz}".part* | tar xz -C $D; fi
+        if [ -f "$Z" ]; then tar xzf "$Z" -C $D; else cat "$Z".part* | tar xz -C $D; fi
       fi
       python3 tools/heave_validation.py --N 200 --periods "${P200:-8}" --set 'output.fields=["x","rho","muT_mu"]' \
         --out $D --wall-limit "${W200:-300}" --resume >> "$L" 2>&1

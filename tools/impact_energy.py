@@ -33,10 +33,12 @@ def scan(path, t0, t1, every):
         ek, ec = s["E_K"][()] / dE, s["E_C"][()] / dE
         e28, e42, eps = s["E_diss_28"][()] / dE, s["E_diss"][()] / dE, s["eps"][()] / dE
         e28m = e28 - (ec - ec[0])
-        vg = s["Mv_G"][()] / a["mass"]
-        # the inertial term of (28), ∫ M a_tank v̂_G dt (trapezoid over the rows), as work done on the fluid
-        p_in = -s["a_tank"][()] * s["Mv_G"][()] / dE
-        w_in = np.concatenate([[0.0], np.cumsum(0.5 * (p_in[1:] + p_in[:-1]) * np.diff(s["t"][()]))])
+        mv = s["Mv_G"][()]
+        vg = mv / a["mass"]
+        # the work of the inertial force on the fluid, ∫P_NF dt: the term (28) subtracts from Δ(Ê_M + E_C), so it is
+        # that difference minus E_diss (28) — the device's RK4-weighted integral, not a quadrature of the stored rows
+        em = ek + s["E_P"][()] / dE + ec
+        w_in = (em - em[0]) - e28
         w_in -= w_in[min(np.searchsorted(t, t0), len(t) - 1)]
         print(f"{path}: {a['status']}, scheme {a.get('scheme', '?')}, N = {a['N']}")
         print("| t/T | Ê_K | E_C | E_diss (28) | (28) without E_C | E_diss (42) | ε | v̂_G m/s | inertial work |")
@@ -50,7 +52,7 @@ def scan(path, t0, t1, every):
             k = np.argmin(e28m[m])
             print(f"lowest (28) without E_C in [{t0:g}, {t1:g}] T: {e28m[m][k]:+.3f} ΔE at t/T = {t[m][k]:.4f}; "
                   f"at {t1:g} T: {e28m[m][-1]:+.3f} ΔE")
-            r = impact_recoil(t[m], s["Mv_G"][()][m], a["mass"])
+            r = impact_recoil(t[m], mv[m], a["mass"])
             if np.isfinite(r["e"]):
                 i = np.searchsorted(t[m], r["t_approach"])
                 print(f"centre of mass: approach {r['approach']:+.2f} m/s at {r['t_approach']:.4f} T, recoil "
