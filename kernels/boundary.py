@@ -71,7 +71,7 @@ def dummy_finish(prm: SPHParams, w: int, a: WallSums, u: wp.array(dtype=wp.vec2)
         pw = (a.sp + wp.dot(g_eff, a.srw)) / a.s
         uw = a.su / a.s
     p[w] = pw
-    rho[w] = eos_density(pw, prm.rho0, prm.c0)
+    rho[w] = eos_density(pw, prm.rho0, prm.c0, prm.eos_gamma)
     u[w] = uw
 
 
@@ -150,10 +150,10 @@ def ghost_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
             beta = wp.inverse(A) * wp.vec3(1.0, 0.0, 0.0)  # A symmetric: β = A⁻¹e₁, f_I = β·Σ V W q f
             pI = wp.dot(beta, fp)
             uI = wp.vec2(wp.dot(beta, fux), wp.dot(beta, fuy))
-    rhoI = eos_density(pI, prm.rho0, prm.c0)
+    rhoI = eos_density(pI, prm.rho0, prm.c0, prm.eos_gamma)
     pw = pI + rhoI * wp.dot(g_eff, x[w] - xI)
     p[w] = pw
-    rho[w] = eos_density(pw, prm.rho0, prm.c0)
+    rho[w] = eos_density(pw, prm.rho0, prm.c0, prm.eos_gamma)
     u[w] = uI
 
 

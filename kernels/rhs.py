@@ -15,8 +15,8 @@ from .momentum import (ale_shift, ale_sun2019, artificial_viscosity_monaghan, pr
 from .boundary import wall_contact_acceleration
 from .motion import stage_g_eff
 from .neighbors import lane_query
-from .sph import (ALE_GRADIENT, ALE_PAIR, ALE_TRANSPORT, SCHEME_LES_SPH, SPHParams, harmonic_mean, wall_gaps,
-                  wendland_grad)
+from .sph import (ALE_GRADIENT, ALE_PAIR, ALE_TRANSPORT, SCHEME_LES_SPH, SPHParams, eos_energy, harmonic_mean,
+                  wall_gaps, wendland_grad)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -300,15 +300,13 @@ def rhs_finish(
     ux = wp.float64(ui[0])
     uy = wp.float64(ui[1])
     pr = wp.float64(pi) / wp.float64(rhoi)
-    rr = wp.float64(rhoi) / wp.float64(prm.rho0)
-    c02 = wp.float64(prm.c0) * wp.float64(prm.c0)
     g = prm.g64
     half = wp.float64(0.5)
     vt = kin[stage, 2]
     yt = kin[stage, 1]
     sums[SUM_EK, i] = half * m * (ux * ux + uy * uy)
     sums[SUM_EP, i] = m * g * wp.float64(xi[1])
-    sums[SUM_EC, i] = m * c02 * (wp.log(rr) + wp.float64(1.0) / rr - wp.float64(1.0))
+    sums[SUM_EC, i] = m * eos_energy(wp.float64(rhoi), wp.float64(prm.rho0), wp.float64(prm.c0), prm.eos_gamma)
     sums[SUM_MV, i] = m * uy
     sums[SUM_MU, i] = m * ux
     sums[SUM_PV, i] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))

@@ -32,7 +32,8 @@ class SPHParams:
     alpha: float  # Wendland C2 normalisation 7 / (4 π h²)
     w_dr: float  # W(Δr), reference value of the shifting law (37)
     rho0: float
-    c0: float
+    c0: float  # sound speed at ρ0
+    eos_gamma: int  # EOS exponent γ: 1 linear (eq. 33), 7 Tait (les-sph only)
     mu: float  # dynamic viscosity μ = ρ0 ν
     g: float  # gravity magnitude (tank frame adds a_tank)
     g64: wp.float64  # the same in float64, for the energy sums (E_P must match the host's M g y exactly)
@@ -105,15 +106,48 @@ def wall_normal(k: int):
 
 
 @wp.func
-def eos_pressure(rho: float, rho0: float, c0: float):
-    """Linear equation of state p = c0² (ρ − ρ0)  (paper eq. 33)."""
-    return c0 * c0 * (rho - rho0)
+def eos_pressure(rho: float, rho0: float, c0: float, gamma: int):
+    """Equation of state p = (ρ0 c0²/γ)[(ρ/ρ0)^γ − 1], with c0 the sound speed at ρ0 for every γ.
+
+    γ = 1 is the linear EOS p = c0² (ρ − ρ0) of the paper's eq. (33), written as such so that δ-LES-SPH's pressure
+    is the same float to the last bit; γ = 7 is Tait's, the EOS of Monaghan 1994 (les-sph only, docs/walls.md,
+    session 11). (1 + d)^γ − 1 with d = (ρ − ρ0)/ρ0 is built by f ← f + d(1 + f), free of the cancellation of
+    pow(ρ/ρ0, γ) − 1, which in float32 costs 0.1 Pa of a 300 Pa hydrostatic pressure."""
+    if gamma == 1:
+        return c0 * c0 * (rho - rho0)
+    d = (rho - rho0) / rho0
+    f = d
+    for _k in range(gamma - 1):
+        f = f + d * (1.0 + f)
+    return rho0 * c0 * c0 / float(gamma) * f
 
 
 @wp.func
-def eos_density(p: float, rho0: float, c0: float):
-    """Inverse of the linear EOS."""
-    return rho0 + p / (c0 * c0)
+def eos_density(p: float, rho0: float, c0: float, gamma: int):
+    """Inverse of `eos_pressure` (the dummy particles' density from their pressure). Tait's EOS has no density
+    below p = −ρ0c0²/γ; a tension beyond it (never reached by fluid the EOS itself produced) maps to 1e-3 ρ0."""
+    if gamma == 1:
+        return rho0 + p / (c0 * c0)
+    b = 1.0 + float(gamma) * p / (rho0 * c0 * c0)
+    if b <= 0.0:
+        return 1.0e-3 * rho0
+    return rho0 * wp.pow(b, 1.0 / float(gamma))
+
+
+@wp.func
+def eos_energy(rho: wp.float64, rho0: wp.float64, c0: wp.float64, gamma: int):
+    """Elastic energy per unit mass e(ρ) = ∫_ρ0^ρ p/ρ'² dρ' of `eos_pressure`, in float64 (E_C of eq. 12 is Σ m e):
+    γ = 1: c0² [ln(ρ/ρ0) + ρ0/ρ − 1]; otherwise (c0²/γ) [(ρ/ρ0)^(γ−1)/(γ−1) + ρ0/ρ − γ/(γ−1)].
+    Its derivative is exactly the p/ρ² the momentum and continuity sums use, so the budget closes for either."""
+    one = wp.float64(1.0)
+    x = rho / rho0
+    if gamma == 1:
+        return c0 * c0 * (wp.log(x) + one / x - one)
+    g = wp.float64(gamma)
+    xg = one
+    for _k in range(gamma - 1):
+        xg = xg * x
+    return c0 * c0 / g * (xg / (g - one) + one / x - g / (g - one))
 
 
 @wp.func
@@ -174,5 +208,5 @@ def eos_update(prm: SPHParams, rho: wp.array(dtype=float), mass: wp.array(dtype=
     """Fluid pressure from the EOS and volume V_i = m_i/ρ_i (masses are constant, paper Sec. V)."""
     i = wp.tid()
     r = rho[i]
-    p[i] = eos_pressure(r, prm.rho0, prm.c0)
+    p[i] = eos_pressure(r, prm.rho0, prm.c0, prm.eos_gamma)
     vol[i] = mass[i] / r

@@ -281,6 +281,17 @@ def test_smoothing_length_is_the_classical_schemes_choice_only():
     assert c.h == pytest.approx(1.3 * c.dr)
 
 
+def test_tait_equation_of_state_is_the_classical_schemes_choice_only():
+    e = error_of({"numerics": {"eos_gamma": 7}})
+    assert_names(e, "numerics.eos_gamma", "7", "1 unless numerics.scheme = 'les-sph'")
+    e = error_of({"numerics": {"scheme": "les-sph", "eos_gamma": 1.4}})
+    assert_names(e, "numerics.eos_gamma", "1.4", "an integer")
+    e = error_of({"numerics": {"scheme": "les-sph", "eos_gamma": 8}})
+    assert_names(e, "numerics.eos_gamma", "8", ">= 1 and <= 7")
+    c = case_from_dict({**heave_dict(), "numerics": {"scheme": "les-sph", "eos_gamma": 7}})
+    assert c.numerics.eos_gamma == 7
+
+
 def test_bad_wall():
     e = error_of({"numerics": {"wall": "noslip"}})
     assert_names(e, "numerics.wall", "'noslip'", "one of 'free-slip', 'no-slip'")

@@ -9,8 +9,8 @@ import warp as wp
 from warpsph.kernels.boundary import wall_contact_acceleration
 from warpsph.kernels.neighbors import count_neighbors, positions_to_points
 from warpsph.kernels.shifting import clip_into_walls
-from warpsph.kernels.sph import SPHParams, wendland_grad, wendland_w
-from warpsph.model import build_model, wendland_grad_np
+from warpsph.kernels.sph import SPHParams, eos_density, eos_energy, eos_pressure, wendland_grad, wendland_w
+from warpsph.model import build_model, eos_density_np, wendland_grad_np
 from warpsph.solver import SolverDeltaLES
 from warpsph.state import State
 
@@ -29,6 +29,48 @@ def _grad_pairs(rij: wp.array(dtype=wp.vec2), h: float, alpha: float, g: wp.arra
     r = wp.length(rij[k])
     g[k] = wendland_grad(rij[k], r, h, alpha)
     gm[k] = wendland_grad(-rij[k], r, h, alpha)
+
+
+@wp.kernel
+def _eos(rho: wp.array(dtype=float), rho64: wp.array(dtype=wp.float64), rho0: float, c0: float, gamma: int,
+         p: wp.array(dtype=float), rho_back: wp.array(dtype=float), e: wp.array(dtype=wp.float64)):
+    i = wp.tid()
+    p[i] = eos_pressure(rho[i], rho0, c0, gamma)
+    rho_back[i] = eos_density(p[i], rho0, c0, gamma)
+    e[i] = eos_energy(rho64[i], wp.float64(rho0), wp.float64(c0), gamma)
+
+
+@pytest.mark.parametrize("gamma", [1, 7])
+def test_equation_of_state_and_its_elastic_energy(device, gamma):
+    """p = (ρ0c0²/γ)[(ρ/ρ0)^γ − 1] (γ = 1: the linear EOS of eq. 33, bit for bit c0²(ρ − ρ0); γ = 7: Tait's) over
+    0.9–1.1 ρ0: zero at ρ0 with slope c0² there (sound speed c0 for every γ), its inverse recovers ρ to 1e-6, and
+    the elastic energy per mass e(ρ) that E_C (12) sums has de/dρ = p/ρ² to 1e-5 (central differences in float64)
+    — the identity the energy budget's closure rests on."""
+    rho0, c0 = 1000.0, 40.0
+    rho = np.linspace(900.0, 1100.0, 41).astype(np.float32)
+    d = 1e-3  # kg/m³, the step of the central difference of e
+    r = rho.astype(np.float64)
+    r64 = np.concatenate([r, r - d, r + d])
+    n = len(r64)
+    out = [wp.zeros(n, dtype=float, device=device), wp.zeros(n, dtype=float, device=device),
+           wp.zeros(n, dtype=wp.float64, device=device)]
+    wp.launch(_eos, n, inputs=[wp.array(r64.astype(np.float32), dtype=float, device=device),
+                               wp.array(r64, dtype=wp.float64, device=device), rho0, c0, gamma], outputs=out,
+              device=device)
+    p, rb, e = (a.numpy()[:len(rho)] for a in out)
+    em, ep = (out[2].numpy()[k * len(rho):(k + 1) * len(rho)] for k in (1, 2))
+    if gamma == 1:
+        np.testing.assert_array_equal(p, (np.float32(c0 * c0) * (rho - np.float32(rho0))))
+    exact = rho0 * c0**2 / gamma * ((r / rho0) ** gamma - 1.0)
+    np.testing.assert_allclose(p, exact, rtol=2e-5, atol=2e-4 * rho0 * c0**2 * 1e-3)
+    i0 = int(np.argmin(np.abs(r - rho0)))
+    assert p[i0] == 0.0 and e[i0] == 0.0
+    slope = (p[i0 + 1] - p[i0 - 1]) / (r[i0 + 1] - r[i0 - 1])  # 5 kg/m³ either side: curvature O(γ/ρ0)
+    assert abs(slope / c0**2 - 1.0) < 0.02 * gamma
+    np.testing.assert_allclose(rb, r, rtol=1e-6)
+    np.testing.assert_allclose(eos_density_np(exact, rho0, c0, gamma), r, rtol=1e-12)
+    np.testing.assert_allclose((ep - em) / (2 * d), exact / r**2, rtol=1e-5, atol=1e-9 * c0**2 / rho0)
+    assert np.all(e >= 0.0)  # e is convex with its minimum at ρ0
 
 
 def test_partition_of_unity(device):
@@ -264,15 +306,19 @@ def test_wall_contact_spring_and_shifting_clip(device, heave_case):
     np.testing.assert_array_equal(out.numpy(), [[0.0, 1.0], [1.0, 1.0], [-1.0, -1.0], [0.0, 0.0]])
 
 
-@pytest.mark.parametrize("wall_model", ["adami", "ghost"])
-def test_wall_pressure_extends_hydrostatics(device, case_file, wall_model):
+@pytest.mark.parametrize("wall_model,eos", [("adami", {}), ("ghost", {}),
+                                            ("adami", {"numerics.scheme": "les-sph", "numerics.eos_gamma": 7})],
+                         ids=["adami", "ghost", "adami-tait"])
+def test_wall_pressure_extends_hydrostatics(device, case_file, wall_model, eos):
     """Adami dummies (extrapolation from a Shepard mean) and Marrone ghosts (first-order MLS at the mirror node,
     spec §3.2) must both continue a hydrostatic field exactly: below the bottom, away from the side walls,
-    p_w = ρ0 g (H − y_w) to 2e-4 ρ0 g H (the ghost formula uses ρ_I = ρ0 + p_I/c0² instead of ρ0)."""
+    p_w = ρ0 g (H − y_w) to 2e-4 ρ0 g H (the ghost formula uses ρ_I = ρ0 + p_I/c0² instead of ρ0). With Tait's
+    EOS the initial densities are its inverse of the hydrostatic pressure (the linear inverse would be 1.7e-3
+    ρ0 g H off at the bottom)."""
     from warpsph.config import load_case
 
     case = load_case(case_file("hydrostatic_tank"), overrides={"numerics.N": 15, "numerics.wall_model": wall_model,
-                                                                "run.t_end": 0.01})
+                                                                "run.t_end": 0.01, **eos})
     m = build_model(case, device)
     st = State(m)
     sol = SolverDeltaLES(m)

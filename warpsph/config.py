@@ -405,6 +405,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "sps_CI": _Key(_NONNEG, 0.0066),
         "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/walls.md, session 6
         "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0),  # h/Δr; ≠ 2 for les-sph only (docs/walls.md, session 10)
+        "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1),  # EOS exponent; 7 (Tait) for les-sph only (docs/walls.md, s. 11)
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
         "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
@@ -543,6 +544,7 @@ class Numerics:
     grid_cells_per_support: int = 0
     les_artificial_viscosity: float = 0.0
     h_over_dr: float = 2.0
+    eos_gamma: int = 1
 
 
 @dataclass(frozen=True)
@@ -1135,6 +1137,11 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
         if nu_["h_over_dr"] != 2.0 and nu_["scheme"] != "les-sph":
             errors.append(_err("numerics.h_over_dr", nu_["h_over_dr"],
                                "2 unless numerics.scheme = 'les-sph' (δ-LES-SPH is defined with h = 2Δr, l = 4Δr)"))
+    # δ-LES-SPH is defined with the linear EOS of eq. (33); Monaghan 1994, the comparison scheme, used Tait's (γ = 7)
+    if ok("numerics.eos_gamma", "numerics.scheme"):
+        if nu_["eos_gamma"] != 1 and nu_["scheme"] != "les-sph":
+            errors.append(_err("numerics.eos_gamma", nu_["eos_gamma"],
+                               "1 unless numerics.scheme = 'les-sph' (δ-LES-SPH uses the linear EOS of eq. 33)"))
 
     # neighbour lanes split the 3 × 3 cells of the unrefined grid (warpsph/solver.py)
     if ok("numerics.neighbour_lanes", "numerics.grid_cells_per_support"):

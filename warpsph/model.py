@@ -15,7 +15,7 @@ from warpsph.kernels.motion import MotionParams
 from warpsph.kernels.sph import SCHEME_DELTA_LES, SCHEME_LES_SPH, SPHParams
 from warpsph.kernels.integrate import StepParams
 
-__all__ = ["Model", "build_model", "lattice", "wendland_grad_np", "wendland_w_np"]
+__all__ = ["Model", "build_model", "eos_density_np", "lattice", "wendland_grad_np", "wendland_w_np"]
 
 
 def wendland_w_np(r, h):
@@ -24,6 +24,15 @@ def wendland_w_np(r, h):
     alpha = 7.0 / (4.0 * math.pi * h * h)
     t = np.clip(1.0 - 0.5 * q, 0.0, None)
     return alpha * t**4 * (1.0 + 2.0 * q)
+
+
+def eos_density_np(p, rho0, c0, gamma):
+    """The density of pressure p under kernels.sph.eos_pressure (γ = 1: ρ0 + p/c0², the linear EOS), in numpy:
+    the initial hydrostatic state (spec §7) is in equilibrium under either EOS."""
+    p = np.asarray(p, dtype=np.float64)
+    if gamma == 1:
+        return rho0 + p / c0**2
+    return rho0 * (1.0 + gamma * p / (rho0 * c0**2)) ** (1.0 / gamma)
 
 
 def wendland_grad_np(rij, h):
@@ -141,7 +150,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     a0 = initial_tank_acceleration(mot)
     g_eff0 = pr.g + a0
     p_init = pr.rho0 * g_eff0 * np.maximum(eta - fluid[:, 1], 0.0)
-    rho_init = pr.rho0 + p_init / pr.c0**2
+    rho_init = eos_density_np(p_init, pr.rho0, pr.c0, num.eos_gamma)
     mass_f = rho_init * dx * dy
     nf = len(fluid)
     nb = len(walls)
@@ -173,6 +182,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.w_dr = float(wendland_w_np(dy, h))
     prm.rho0 = pr.rho0
     prm.c0 = pr.c0
+    prm.eos_gamma = int(num.eos_gamma)
     prm.mu = pr.rho0 * pr.nu
     prm.g = pr.g
     prm.g64 = wp.float64(pr.g)
