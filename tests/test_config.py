@@ -111,14 +111,15 @@ def test_noslip_differs_only_in_wall():
     assert a == b
 
 
-def test_les_sph_case_differs_only_in_scheme_artificial_viscosity_and_smoothing_length():
-    """The paper's comparison scheme as shipped (Monaghan 1994 + SPS with α = 0.1 and h = 1.3Δr, docs/walls.md
-    sessions 9–10) runs the same tank, fill, fluid, motion, time-step factors and output as heave_tank."""
+def test_les_sph_case_differs_only_in_scheme_artificial_viscosity_smoothing_length_and_eos():
+    """The paper's comparison scheme as shipped (Monaghan 1994 + SPS with α = 0.1, h = 1.3Δr and Tait's EOS,
+    docs/walls.md sessions 9–11) runs the same tank, fill, fluid, motion, time-step factors and output as
+    heave_tank."""
     a = load_case(CASES / "heave_tank.toml").to_dict()
     b = load_case(CASES / "heave_tank_les_sph.toml").to_dict()
-    keys = ("scheme", "les_artificial_viscosity", "h_over_dr")
-    assert tuple(b["numerics"][k] for k in keys) == ("les-sph", 0.1, 1.3)
-    assert tuple(a["numerics"][k] for k in keys) == ("delta-les-sph", 0.0, 2.0)
+    keys = ("scheme", "les_artificial_viscosity", "h_over_dr", "eos_gamma")
+    assert tuple(b["numerics"][k] for k in keys) == ("les-sph", 0.1, 1.3, 7)
+    assert tuple(a["numerics"][k] for k in keys) == ("delta-les-sph", 0.0, 2.0, 1)
     for d in (a, b):
         for k in keys:
             d["numerics"].pop(k)

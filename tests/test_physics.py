@@ -186,16 +186,16 @@ def _largest_drop(ser, T, window):
 @pytest.mark.slow
 def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, heave_run):
     """Issue 6 (paper §VII.B, Fig. 5–8): the classical scheme as shipped (cases/heave_tank_les_sph.toml: les-sph
-    with Monaghan's artificial viscosity α = 0.1, the classical smoothing length h = 1.3Δr and the default walls,
-    which hold tension) keeps the fluid on the bottom in tension until it cavitates numerically and separates; the
-    slab then hits the roof flat and E_diss (28) falls at once, like the 1D model's first step (2.28 ΔE). δ-LES-SPH
-    (the module's N = 25 run) keeps the fluid together and shows no such step. Measured 2026-12-13 at N = 25 over
-    0.7 T (30 s; docs/walls.md, session 10): bottom covered 1.00 to 0.325 T, 0.92 / 0.71 / 0.42 / 0.24 at 0.35 /
-    0.375 / 0.40 / 0.425 T, 0.07–0.18 from 0.45 T; p_min −14 to −30 kPa at 0.40–0.425 T (the physical suction
-    ρ(ω²A − g)H ≈ 6 kPa); the slab at the roof at 0.483 T with 2.92 m/s; E_diss (28) −0.05 → −1.41 ΔE between
-    0.48 and 0.52 T, −1.97 ΔE at 0.7 T; closure 0.12 ΔE. With h = 2Δr (session 9) the same N = 25 run separated
-    at 0.45–0.50 T and hit the roof at 0.60 T; the paper (N = 200): 0.385 and 0.462 T. δ-LES-SPH: largest 0.05 T
-    fall 0.34 ΔE, at 0.655 T (docs/walls.md, session 8)."""
+    with Monaghan's artificial viscosity α = 0.1, the classical smoothing length h = 1.3Δr, Tait's EOS and the
+    default walls, which hold tension) keeps the fluid on the bottom in tension until it cavitates numerically and
+    separates; the slab then hits the roof flat and E_diss (28) falls at once, like the 1D model's first step
+    (2.28 ΔE). δ-LES-SPH (the module's N = 25 run) keeps the fluid together and shows no such step. Measured
+    2026-12-13 at N = 25 over 0.7 T (docs/walls.md, session 11): half the bottom bare at 0.393 T, p_min −30 kPa
+    (the physical suction ρ(ω²A − g)H ≈ 6 kPa); the slab at the roof at 0.483 T with 2.93 m/s; largest 0.05 T fall
+    of E_diss (28) 1.44 ΔE (at 0.532 T), −1.42 / −1.96 ΔE at 0.52 / 0.7 T; closure 0.156 ΔE (linear EOS, session
+    10: the same times, −1.41 ΔE at 0.52 T, 0.12 ΔE). With h = 2Δr (session 9) the same N = 25 run separated at
+    0.45–0.50 T and hit the roof at 0.60 T; the paper (N = 200): 0.385 and 0.462 T. δ-LES-SPH: largest 0.05 T fall
+    0.34 ΔE, at 0.655 T (docs/walls.md, session 8)."""
     case = load_case(case_file("heave_tank_les_sph"), overrides={"numerics.N": 25, "run.periods": 0.7})
     assert case.h == pytest.approx(1.3 * case.dr)
     T, L, dr = case.motion.period, case.tank.L, case.dr
@@ -217,10 +217,12 @@ def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, he
     print(f"les-sph: largest E_diss fall in 0.05 T {drop / case.dE:.2f} dE at t/T = {t_drop:.3f}")
     assert drop > 1.0 * case.dE and 0.45 < t_drop < 0.6  # the flat impact: a sudden, lasting loss
     assert ser["E_diss_28"][-1] < -1.5 * case.dE  # lasting: no elastic rebound gives it back by 0.7 T
-    assert np.abs(ser["eps"]).max() < 0.15 * case.dE
+    print(f"les-sph: E_diss (28) at 0.52 / 0.7 T {np.interp(0.52 * T, ser['t'], ser['E_diss_28']) / case.dE:.2f} / "
+          f"{ser['E_diss_28'][-1] / case.dE:.2f} dE, closure {np.abs(ser['eps']).max() / case.dE:.3f} dE")
+    assert np.abs(ser["eps"]).max() < 0.2 * case.dE
     # the slab reaches the roof near the paper's time (0.462 T at N = 200; 0.60 T at N = 25 with h = 2Δr) at about
-    # the 1D model's relative speed ωA(1 − cos θ) = 0.669 ωA (3.04 m/s; measured 2.92 here), then recoils
-    # (e = 0.56 here, 0.47 at N = 50; 0.69–0.76 at N = 50–200 with h = 2Δr: docs/walls.md, sessions 9–10)
+    # the 1D model's relative speed ωA(1 − cos θ) = 0.669 ωA (3.04 m/s; measured 2.93 here), then recoils
+    # (e = 0.55 here, 0.44 / 0.42 at N = 50 / 100; 0.69–0.76 at N = 50–200 with h = 2Δr: docs/walls.md, sessions 9–11)
     mo, fl = case.motion, case.fluid
     v_1d = ballistic_closed_form(mo.A, mo.omega, case.tank.D, fl.fill_height, L=L).v_rel[0]
     w = (ser["t"] > 0.4 * T) & (ser["t"] < 0.7 * T)

@@ -172,14 +172,13 @@ def test_auto_neighbour_lanes():
     assert grid_cells_per_support(2, 1, "cpu") == 2
 
 
-@pytest.mark.parametrize("variant", [{}, {"numerics.les_artificial_viscosity": 0.1, "numerics.h_over_dr": 1.3},
-                                     {"numerics.les_artificial_viscosity": 0.1, "numerics.h_over_dr": 1.3,
-                                      "numerics.eos_gamma": 7}],
-                         ids=["spec", "shipped-case", "tait"])
+@pytest.mark.parametrize("variant", [{}, {"numerics.les_artificial_viscosity": 0.1, "numerics.h_over_dr": 1.3,
+                                          "numerics.eos_gamma": 7}],
+                         ids=["spec", "shipped-case"])
 def test_les_sph_budget_closes(heave_case, variant):
-    """Monaghan + SPS scheme, as the spec reads it and as cases/heave_tank_les_sph.toml runs it (α = 0.1, counted in
-    P_V; h = 1.3Δr), and with Tait's EOS (γ = 7, E_C from its own e(ρ)): closure ε < 1e-4 ΔE and R_FF at round-off
-    over the first 0.3 T."""
+    """Monaghan + SPS scheme, as the spec reads it (linear EOS) and as cases/heave_tank_les_sph.toml runs it (α = 0.1,
+    counted in P_V; h = 1.3Δr; Tait's EOS, γ = 7, with E_C from its own e(ρ)): closure ε < 1e-4 ΔE and R_FF at
+    round-off over the first 0.3 T."""
     case, ser = _run_to_end(heave_case, **{"numerics.N": 16, "run.periods": 0.3, "numerics.scheme": "les-sph",
                                            **variant})
     assert np.abs(ser["eps"]).max() < 1e-4 * case.dE

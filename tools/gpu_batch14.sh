@@ -13,6 +13,8 @@
 #   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
 #          default: the default walls and numerics.wall_tension = false (issue 6: cavitation, the flat roof impact,
 #          E_diss over 4 T), WLES s each;
+#   delta  δ-LES-SPH at N = NDEL (default NLES) over PDEL periods (default 4), snapshots every SDEL T (default 0.05;
+#          session 11), WDEL s;
 #   cap    the heave at N = 100 over PCAP periods (default 4) once per shifting cap β in CAPS (default "0.125 0.25";
 #          numerics.shifting_cap, the paper's 1/2 is the ensemble's and session 5's runs): does the smaller cap that
 #          holds the tank at rest (docs/walls.md, session 7) turn the shifting's power negative at N = 100 as at N = 25-50,
@@ -87,6 +89,13 @@ EOF
           --set output.series_every=4 $S --out "$OUT/les_$v" --wall-limit "${WLES:-200}" >> "$L" 2>&1
         pack les_$v les_$v
       done ;;
+    delta)
+      # δ-LES-SPH on the same grid as `les` (issue 6: the scheme that does not cavitate, for the Fig. 8 comparison)
+      K=$(lanes); mkdir -p "$OUT/delta"
+      python3 tools/heave_validation.py --N "${NDEL:-$NLES}" --periods "${PDEL:-4}" --set numerics.neighbour_lanes=$K \
+        --set output.snapshot_every="${SDEL:-0.05}" --set 'output.fields=["x","p"]' --set output.series_every=4 \
+        --out "$OUT/delta" --wall-limit "${WDEL:-300}" >> "$L" 2>&1
+      pack delta delta ;;
     cap)
       K=$(lanes)
       for b in ${CAPS:-0.125 0.25}; do
