@@ -21,7 +21,7 @@ SERIES_META = {
     "a_tank": ("m/s^2", "tank acceleration"),
     "E_K": ("J/m", "tank-frame kinetic energy ½Σ m|û|²"),
     "E_P": ("J/m", "tank-frame potential energy Σ m g ŷ (gravity only)"),
-    "E_C": ("J/m", "elastic energy Σ m e(ρ) (12): c0²[ln(ρ/ρ0)+ρ0/ρ−1] (linear EOS), or Tait's (numerics.eos_gamma)"),
+    "E_C": ("J/m", "elastic energy Σ m e(ρ) (12): c0²[ln(ρ/ρ0)+ρ0/ρ−1] or Tait's (numerics.eos_gamma)"),
     "E_diss": ("J/m", "dissipated energy ∫(P_V+P_Vturb+P_N)dt (42), ≤ 0"),
     "E_diss_28": ("J/m", "dissipated energy from eq. (28), tank-frame form: Δ(Ê_M+E_C) + ∫M a_tank v̂_G dt"),
     "E_V": ("J/m", "∫P_V dt, laminar viscous dissipation"),
