@@ -1126,22 +1126,16 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
                                f"a number < numerics.fs_lambda_interior = {nu_['fs_lambda_interior']:g}"))
             bad.add("numerics.fs_lambda_fs")
 
-    # the artificial viscosity belongs to the comparison scheme only
-    if ok("numerics.les_artificial_viscosity", "numerics.scheme"):
-        if nu_["les_artificial_viscosity"] > 0 and nu_["scheme"] != "les-sph":
-            errors.append(_err("numerics.les_artificial_viscosity", nu_["les_artificial_viscosity"],
-                               "0 unless numerics.scheme = 'les-sph' (δ-LES-SPH has no artificial viscosity)"))
-    # δ-LES-SPH is defined with h = 2Δr (its filter l = 2h = 4Δr in (34), (36), (37)); classical SPH is commonly run
-    # with a shorter h, where the tensile instability the comparison needs is open (docs/walls.md, session 10)
-    if ok("numerics.h_over_dr", "numerics.scheme"):
-        if nu_["h_over_dr"] != 2.0 and nu_["scheme"] != "les-sph":
-            errors.append(_err("numerics.h_over_dr", nu_["h_over_dr"],
-                               "2 unless numerics.scheme = 'les-sph' (δ-LES-SPH is defined with h = 2Δr, l = 4Δr)"))
-    # δ-LES-SPH is defined with the linear EOS of eq. (33); Monaghan 1994, the comparison scheme, used Tait's (γ = 7)
-    if ok("numerics.eos_gamma", "numerics.scheme"):
-        if nu_["eos_gamma"] != 1 and nu_["scheme"] != "les-sph":
-            errors.append(_err("numerics.eos_gamma", nu_["eos_gamma"],
-                               "1 unless numerics.scheme = 'les-sph' (δ-LES-SPH uses the linear EOS of eq. 33)"))
+    # keys of the comparison scheme only. δ-LES-SPH is defined with no artificial viscosity, h = 2Δr (its filter
+    # l = 2h = 4Δr in (34), (36), (37)) and the linear EOS of eq. (33); classical SPH is commonly run with a shorter h,
+    # where the tensile instability the comparison needs is open (docs/walls.md, session 10), and Monaghan 1994 used
+    # Tait's EOS (γ = 7; session 11)
+    for key, spec_value, why in (("les_artificial_viscosity", 0, "δ-LES-SPH has no artificial viscosity"),
+                                 ("h_over_dr", 2, "δ-LES-SPH is defined with h = 2Δr, l = 4Δr"),
+                                 ("eos_gamma", 1, "δ-LES-SPH uses the linear EOS of eq. 33")):
+        if ok(f"numerics.{key}", "numerics.scheme") and nu_[key] != spec_value and nu_["scheme"] != "les-sph":
+            errors.append(_err(f"numerics.{key}", nu_[key],
+                               f"{spec_value} unless numerics.scheme = 'les-sph' ({why})"))
 
     # neighbour lanes split the 3 × 3 cells of the unrefined grid (warpsph/solver.py)
     if ok("numerics.neighbour_lanes", "numerics.grid_cells_per_support"):
