@@ -40,6 +40,14 @@ def continuity_shift(rho_i: float, rho_j: float, ds_i: wp.vec2, ds_j: wp.vec2, G
 
 
 @wp.func
+def density_diffusion_rate(rij: wp.vec2, r2: float, G: wp.vec2, vj: float, delta_ij: float):
+    """Pair share of κ_i = Σ_j 2 δ_ij |F_ij| V_j, the diagonal of the linear part of D (∇_i W_ij = F_ij r_ij, F < 0):
+    D_i = Σ_j 2 δ_ij |F_ij| V_j (ρ_j − ρ_i) + (gradient correction), so the Gershgorin discs of that part lie in
+    [−2 κ_i, 0] (docs/time_step.md)."""
+    return -2.0 * delta_ij * wp.dot(rij, G) / r2 * vj
+
+
+@wp.func
 def density_diffusion(rho_i: float, rho_j: float, grho_i: wp.vec2, grho_j: wp.vec2, r_ji: wp.vec2, r2: float,
                       G: wp.vec2, vj: float, delta_ij: float):
     """D pair term δ_ij ψ_ji·∇W V_j of (34)."""

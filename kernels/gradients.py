@@ -6,6 +6,7 @@ For each fluid particle i over all neighbours j (fluid and dummies):
     ⟨∇ρ⟩^L_i = L_i^-1 Σ_j (ρ_j − ρ_i) ∇_i W_ij V_j                      (35)
     (∇u)_i   = Σ_j (u_j − u_i) ⊗ (L_i^-1 ∇_i W_ij) V_j                  (spec §2.5; dummies use M_w ũ_w)
     ν_i      = −L_i^-1 Σ_j ∇_i W_ij V_j,  n_i = ν_i/|ν_i|               outward normal (spec §2.7)
+    Γ_i      = Σ_j ∇_i W_ij V_j,  Σ_j W_ij V_j (+ W(0) V_i)              truncation vector and kernel fill
     ‖D_i‖, μ_i^T = ρ0 (C_S l)² ‖D_i‖ (36),  ν_i^δ = (C_δ l)² ‖D_i‖ (34), ω_i = ∂v/∂x − ∂u/∂y
 and the raw shifting sum Σ_j [1 + R (W_ij/W(Δr))^n] ∇_i W_ij V_j of (37) with max_{j∈F} |u_ij| for its cap.
 les-sph (spec §8) uses the un-renormalised ∇u (as DualSPHysics), ν_t = (C_s Δ)² |S|, μ_T = ρ_i ν_t, and stores
@@ -29,6 +30,7 @@ class GradSums:
     grho: wp.vec2  # Σ (ρ_j − ρ_i) ∇W V_j
     gu: wp.mat22  # Σ (u_j − u_i) ⊗ ∇W V_j
     gsum: wp.vec2  # Σ ∇W V_j
+    wsum: float  # Σ W V_j (neighbours only; the finish adds the particle's own W(0) V_i)
     ssum: wp.vec2  # Σ [1 + R (W/W(Δr))^n] ∇W V_j
     umax: float  # max_{j∈F} |u_ij|
     nn: int  # neighbours
@@ -41,6 +43,7 @@ def grad_sums_add(a: GradSums, b: GradSums) -> GradSums:
     r.grho = a.grho + b.grho
     r.gu = a.gu + b.gu
     r.gsum = a.gsum + b.gsum
+    r.wsum = a.wsum + b.wsum
     r.ssum = a.ssum + b.ssum
     r.umax = wp.max(a.umax, b.umax)
     r.nn = a.nn + b.nn
@@ -69,6 +72,7 @@ def gradient_gather(
     a.grho = wp.vec2(0.0, 0.0)
     a.gu = wp.mat22(0.0)
     a.gsum = wp.vec2(0.0, 0.0)
+    a.wsum = float(0.0)
     a.ssum = wp.vec2(0.0, 0.0)
     a.umax = float(0.0)
     a.nn = int(0)
@@ -91,7 +95,9 @@ def gradient_gather(
         a.grho += (rho[j] - rhoi) * vj * G
         a.gu += wp.outer(uj - ui, G) * vj
         a.gsum += vj * G
-        wr = wendland_w(r, prm.h, prm.alpha) / prm.w_dr
+        w = wendland_w(r, prm.h, prm.alpha)
+        a.wsum += w * vj
+        wr = w / prm.w_dr
         a.ssum += (1.0 + prm.shift_R * int_power(wr, int(prm.shift_n))) * vj * G
         a.nn += 1
     return a
@@ -103,6 +109,7 @@ def gradient_finish(
     i: int,
     a: GradSums,
     rho: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
     lam_out: wp.array(dtype=float),
     normal_out: wp.array(dtype=wp.vec2),
     grad_rho_out: wp.array(dtype=wp.vec2),
@@ -114,6 +121,8 @@ def gradient_finish(
     shift_sum_out: wp.array(dtype=wp.vec2),
     uij_max_out: wp.array(dtype=float),
     n_neigh_out: wp.array(dtype=int),
+    gamma_out: wp.array(dtype=wp.vec2),
+    fill_out: wp.array(dtype=float),
 ):
     """From the sums of particle i: λ_i, L_i^-1 and everything of pass 1 that depends on them."""
     rhoi = rho[i]
@@ -157,6 +166,8 @@ def gradient_finish(
     shift_sum_out[i] = a.ssum
     uij_max_out[i] = a.umax
     n_neigh_out[i] = a.nn
+    gamma_out[i] = gsum
+    fill_out[i] = a.wsum + wendland_w(0.0, prm.h, prm.alpha) * vol[i]
 
 
 @wp.kernel
@@ -180,12 +191,14 @@ def renormalised_gradients(
     shift_sum_out: wp.array(dtype=wp.vec2),
     uij_max_out: wp.array(dtype=float),
     n_neigh_out: wp.array(dtype=int),
+    gamma_out: wp.array(dtype=wp.vec2),
+    fill_out: wp.array(dtype=float),
 ):
     """Pass 1, one thread per fluid particle."""
     i = wp.tid()
     a = gradient_gather(prm, grid, x, u, rho, vol, wall_mirror, i, 0, 1)
-    gradient_finish(prm, i, a, rho, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out, vort_out,
-                    shift_sum_out, uij_max_out, n_neigh_out)
+    gradient_finish(prm, i, a, rho, vol, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out,
+                    vort_out, shift_sum_out, uij_max_out, n_neigh_out, gamma_out, fill_out)
 
 
 @wp.kernel
@@ -211,6 +224,7 @@ def gradients_combine(
     part: wp.array(dtype=GradSums),
     n_lanes: int,
     rho: wp.array(dtype=float),
+    vol: wp.array(dtype=float),
     # outputs (fluid-sized)
     lam_out: wp.array(dtype=float),
     normal_out: wp.array(dtype=wp.vec2),
@@ -223,11 +237,13 @@ def gradients_combine(
     shift_sum_out: wp.array(dtype=wp.vec2),
     uij_max_out: wp.array(dtype=float),
     n_neigh_out: wp.array(dtype=int),
+    gamma_out: wp.array(dtype=wp.vec2),
+    fill_out: wp.array(dtype=float),
 ):
     """The lanes' sums added in lane order (deterministic), then the same finish as ``renormalised_gradients``."""
     i = wp.tid()
     a = part[i * n_lanes]
     for lane in range(1, n_lanes):
         a = grad_sums_add(a, part[i * n_lanes + lane])
-    gradient_finish(prm, i, a, rho, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out, vort_out,
-                    shift_sum_out, uij_max_out, n_neigh_out)
+    gradient_finish(prm, i, a, rho, vol, lam_out, normal_out, grad_rho_out, grad_u_out, mu_t_out, nu_delta_out, tau_out,
+                    vort_out, shift_sum_out, uij_max_out, n_neigh_out, gamma_out, fill_out)

@@ -6,16 +6,17 @@ the host synchronises only at its polling cadence.
 """
 import warp as wp
 
-from .rhs import (MAX_ACC, MAX_NUD, MAX_NUEFF, N_MAX, N_SUM, SUM_FDYN, SUM_MASS, SUM_MV, SUM_PB, SUM_PCT, SUM_PD,
-                  SUM_PS, SUM_PV, SUM_PVT, SUM_RFF, SUM_COLUMNS, MAX_COLUMNS)
+from .rhs import (MAX_ACC, MAX_KD, MAX_NUD, MAX_NUEFF, N_MAX, N_SUM, SUM_FDYN, SUM_MASS, SUM_MV, SUM_PAV, SUM_PB, SUM_PCT,
+                  SUM_PD, SUM_PS, SUM_PSG, SUM_PSR, SUM_PV, SUM_PVT, SUM_RFF, SUM_COLUMNS, MAX_COLUMNS)
 
 wp.set_module_options({"enable_backward": False})
 
 BOUND_C = wp.constant(0)  # acoustic    Δt_c = cfl_c · 2Δr / c0
 BOUND_V = wp.constant(1)  # viscous     Δt_v = cfl_v · min (2Δr)² ρ/(μ + μ_T)
 BOUND_A = wp.constant(2)  # acceleration Δt_a = cfl_a · min sqrt(2Δr/|a|)
-BOUND_D = wp.constant(3)  # density diffusion Δt_δ = cfl_δ · (2Δr)²/max ν^δ  (added, spec §2.4)
+BOUND_D = wp.constant(3)  # density diffusion Δt_δ (added to (38); docs/time_step.md)
 BOUND_FIXED = wp.constant(4)
+RK4_REAL_LIMIT_HALF = wp.constant(wp.float64(1.39265))  # half of RK4's stability interval [−2.7853, 0] on the real axis
 BOUND_NAMES = ["c", "v", "a", "delta", "fixed"]
 
 # Integrated works W_X = ∫ P_X dt (columns of the work array)
@@ -29,7 +30,11 @@ W_EXT = wp.constant(6)
 W_EXTD = wp.constant(7)
 W_RFF = wp.constant(8)
 W_CT = wp.constant(9)  # part of W_B: the wall contact spring (kernels/boundary.py)
-WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF", "W_contact"]
+W_AV = wp.constant(10)  # les-sph's artificial viscosity
+W_SR = wp.constant(11)  # part of W_shift: its continuity term V (p/ρ) C^δu
+W_SG = wp.constant(12)  # part of W_shift: its position term g m δv
+WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF", "W_contact",
+                "W_AV", "W_shift_rho", "W_shift_g"]
 N_WORK = len(WORK_COLUMNS)
 
 # One row of the series ring buffer (recorded at the first stage of a step: the state at t_n)
@@ -53,8 +58,9 @@ class StepParams:
     cfl_c: wp.float64
     cfl_v: wp.float64
     cfl_a: wp.float64
-    cfl_delta: wp.float64
-    use_delta_bound: int
+    cfl_delta: wp.float64  # delta_bound = nu_max: Δt_δ = cfl_delta h²/max ν^δ
+    delta_bound: int  # 0 off, 1 nu_max, 2 operator
+    cfl_delta_op: wp.float64  # delta_bound = operator: the fraction of RK4's real-axis limit, Δt_δ κ_max ≤ 1.3926
     dt_fixed: wp.float64  # > 0: fixed time step (convergence studies, tests)
     t_end: wp.float64
 
@@ -69,8 +75,12 @@ def select_time_step(sp: StepParams, stage_max: wp.array2d(dtype=wp.float64), t:
     dtv = sp.cfl_v * h * h / wp.max(stage_max[0, MAX_NUEFF], tiny)
     dta = sp.cfl_a * wp.sqrt(h / wp.max(stage_max[0, MAX_ACC], tiny))
     dtd = wp.float64(1.0e30)
-    if sp.use_delta_bound != 0:
+    if sp.delta_bound == 1:
         dtd = sp.cfl_delta * h * h / wp.max(stage_max[0, MAX_NUD], tiny)
+    elif sp.delta_bound == 2:
+        # the Gershgorin row sum κ_i of the δ-operator bounds its spectrum by [−2 κ_max, 0]; RK4 is stable on
+        # the negative real axis down to −2.785, so Δt κ_max ≤ 1.3926 (docs/time_step.md)
+        dtd = sp.cfl_delta_op * wp.float64(RK4_REAL_LIMIT_HALF) / wp.max(stage_max[0, MAX_KD], tiny)
     d = dtc
     b = BOUND_C
     if dtv < d:
@@ -151,6 +161,12 @@ def stage_powers(sums: wp.array2d(dtype=wp.float64), kin: wp.array2d(dtype=wp.fl
         return v * sums[s, SUM_FDYN]  # P_ext^dyn = v_tank M dv̂_G/dt   (26)
     if col == W_CT:
         return sums[s, SUM_PCT]
+    if col == W_AV:
+        return sums[s, SUM_PAV]
+    if col == W_SR:
+        return sums[s, SUM_PSR]
+    if col == W_SG:
+        return sums[s, SUM_PSG]
     return sums[s, SUM_RFF]
 
 

@@ -5,11 +5,13 @@ split into fluid (F) and boundary (B) neighbours where the energy budget needs i
 dr/dt = u + δu, du/dt, dρ/dt and the particle's float64 contributions to the global sums (sums[SUM_*, i])
 and maxima (maxs[MAX_*, i]), column-major so that the writes coalesce and kernels/reduce.py reads whole
 tiles. Summed, the power columns obey exactly
-    dÊ_K/dt + dÊ_P/dt + dE_C/dt = P_V + P_V^turb + P_δ + P(δu) + P_B + P_NF + R_FF      (spec §4.3)
+    dÊ_K/dt + dÊ_P/dt + dE_C/dt = P_V + P_AV + P_V^turb + P_δ + P(δu) + P_B + P_NF + R_FF      (spec §4.3)
+(P_AV: les-sph's artificial viscosity, 0 for δ-LES-SPH.)
 """
 import warp as wp
 
-from .continuity import continuity_monaghan, continuity_shift, continuity_velocity, density_diffusion
+from .continuity import (continuity_monaghan, continuity_shift, continuity_velocity, density_diffusion,
+                         density_diffusion_rate)
 from .momentum import (ale_shift, ale_sun2019, artificial_viscosity_monaghan, pressure_delta, pressure_monaghan,
                        sps_stress, viscous_delta, viscous_lo_shao)
 from .boundary import wall_contact_acceleration
@@ -39,8 +41,12 @@ SUM_EKI = wp.constant(14)  # ½ m |û + v_tank ĵ|²            inertial-frame k
 SUM_EPI = wp.constant(15)  # m g (ŷ + y_tank)               inertial-frame potential energy, direct
 SUM_MASS = wp.constant(16)  # m
 SUM_PCT = wp.constant(17)  # V û·ρ a_contact                 the contact spring's part of P_B
+SUM_PAV = wp.constant(18)  # V û·F^AV                         les-sph's artificial viscosity (a numerical term)
+SUM_PSR = wp.constant(19)  # V (p/ρ) C^δu                     the continuity part of P(δu)
+SUM_PSG = wp.constant(20)  # g m δv                           the position part of P(δu) (E_P of the shift)
 SUM_COLUMNS = ["E_K", "E_P", "E_C", "Mv", "Mu", "P_V", "P_Vturb", "P_delta", "P_shift", "P_B", "R_FF",
-               "R_FF_abs", "F_dyn", "F_y_wall", "E_K_inertial", "E_P_inertial", "mass", "P_contact"]
+               "R_FF_abs", "F_dyn", "F_y_wall", "E_K_inertial", "E_P_inertial", "mass", "P_contact", "P_AV",
+               "P_shift_rho", "P_shift_g"]
 N_SUM = len(SUM_COLUMNS)
 
 MAX_ACC = wp.constant(0)  # |dû/dt|                         Δt_a
@@ -52,8 +58,9 @@ MAX_NEGP = wp.constant(5)  # −p
 MAX_BAD = wp.constant(6)  # 1 if NaN/Inf, 2 if outside the tank
 MAX_MUT = wp.constant(7)  # μ_T/μ
 MAX_PEN = wp.constant(8)  # distance beyond the nearest wall line, in Δr (negative inside)
+MAX_KD = wp.constant(9)  # κ_i = Σ_j 2 δ_ij |∇W_ij|/r_ij V_j       the δ-operator's row sum (Δt_δ)
 MAX_COLUMNS = ["a_max", "nu_eff_max", "nu_delta_max", "u_max", "p_max", "neg_p_max", "bad", "muT_mu_max",
-               "pen_max"]
+               "pen_max", "kappa_delta_max"]
 N_MAX = len(MAX_COLUMNS)
 
 
@@ -65,10 +72,12 @@ class RhsSums:
     cu_b: float  # C^u over dummies
     cds: float  # C^δu (+ the transport term)
     dd: float  # D, density diffusion
+    kd: float  # κ_i, the diagonal of the linear part of D (docs/time_step.md)
     mp_f: wp.vec2  # M^p over fluid neighbours
     mp_b: wp.vec2  # M^p over dummies
     mds: wp.vec2  # M^δu (ALE pair terms)
     flam: wp.vec2  # F^lam
+    fav: wp.vec2  # les-sph: Monaghan's artificial viscosity
     fturb: wp.vec2  # F^turb
     fv_b: wp.vec2  # viscous + turbulent force of the dummies (for F_y^wall)
 
@@ -80,10 +89,12 @@ def rhs_sums_add(a: RhsSums, b: RhsSums) -> RhsSums:
     r.cu_b = a.cu_b + b.cu_b
     r.cds = a.cds + b.cds
     r.dd = a.dd + b.dd
+    r.kd = a.kd + b.kd
     r.mp_f = a.mp_f + b.mp_f
     r.mp_b = a.mp_b + b.mp_b
     r.mds = a.mds + b.mds
     r.flam = a.flam + b.flam
+    r.fav = a.fav + b.fav
     r.fturb = a.fturb + b.fturb
     r.fv_b = a.fv_b + b.fv_b
     return r
@@ -131,10 +142,12 @@ def rhs_gather(
     a.cu_b = float(0.0)
     a.cds = float(0.0)
     a.dd = float(0.0)
+    a.kd = float(0.0)
     a.mp_f = wp.vec2(0.0, 0.0)
     a.mp_b = wp.vec2(0.0, 0.0)
     a.mds = wp.vec2(0.0, 0.0)
     a.flam = wp.vec2(0.0, 0.0)
+    a.fav = wp.vec2(0.0, 0.0)
     a.fturb = wp.vec2(0.0, 0.0)
     a.fv_b = wp.vec2(0.0, 0.0)
 
@@ -190,6 +203,7 @@ def rhs_gather(
             if fluid:
                 dij = harmonic_mean(ndi, nu_delta[j])
                 a.dd += density_diffusion(rhoi, rhoj, gri, grad_rho[j], -rij, r2, G, vj, dij)
+                a.kd += density_diffusion_rate(rij, r2, G, vj, dij)
         if fluid:
             a.cu_f += c
             a.mp_f += mp
@@ -213,12 +227,13 @@ def rhs_gather(
             mtj = mti
         uij = ui - uv
         fl = wp.vec2(0.0, 0.0)
+        fa = wp.vec2(0.0, 0.0)
         ft = wp.vec2(0.0, 0.0)
         if les:
             fl = viscous_lo_shao(rhoi, rhoj, nu, uij, rij, r2, prm.visc_eta2, G, vj)
-            if prm.av_alpha > 0.0:
-                fl += artificial_viscosity_monaghan(rhoi, rhoj, prm.c0, prm.h, prm.av_alpha, uij, rij, r2,
-                                                    prm.visc_eta2, G, vj)
+            if prm.av_alpha > 0.0:  # a numerical dissipation, booked apart from the physical viscosity (P_AV)
+                fa = artificial_viscosity_monaghan(rhoi, rhoj, prm.c0, prm.h, prm.av_alpha, uij, rij, r2,
+                                                   prm.visc_eta2, G, vj)
             ft = sps_stress(rhoi, rhoj, taui, tauj, G, vj)
         else:
             fl = viscous_delta(prm.mu, uij, rij, r2, G, vj)
@@ -227,9 +242,10 @@ def rhs_gather(
                 mt = harmonic_mean(mti, mtj)
             ft = viscous_delta(mt, uij, rij, r2, G, vj)
         a.flam += fl
+        a.fav += fa
         a.fturb += ft
         if not fluid:
-            a.fv_b += fl + ft
+            a.fv_b += fl + fa + ft
     return a
 
 
@@ -273,6 +289,7 @@ def rhs_finish(
     mp_b = a.mp_b
     mds = a.mds
     flam = a.flam
+    fav = a.fav
     fturb = a.fturb
     fv_b = a.fv_b
     if prm.ale_terms == ALE_GRADIENT:
@@ -287,7 +304,7 @@ def rhs_finish(
         a_ct = wall_contact_acceleration(prm, xi)
         mp_b += rhoi * a_ct  # a wall force: counted in P_B and F_y^wall, and reported alone as P_contact
     g_eff = stage_g_eff(prm.g, kin, stage)
-    force = mp_f + mp_b + mds + flam + fturb
+    force = mp_f + mp_b + mds + flam + fav + fturb
     acc = force / rhoi + g_eff
     drho = cu_f + cu_b + cds + dd
     dxdt[i] = ui + dsi
@@ -312,7 +329,12 @@ def rhs_finish(
     sums[SUM_PV, i] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))
     sums[SUM_PVT, i] = vi * (ux * wp.float64(fturb[0]) + uy * wp.float64(fturb[1]))
     sums[SUM_PD, i] = vi * pr * wp.float64(dd)
-    sums[SUM_PS, i] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + vi * pr * wp.float64(cds) + g * m * wp.float64(dsi[1])
+    p_s_rho = vi * pr * wp.float64(cds)
+    p_s_g = g * m * wp.float64(dsi[1])
+    sums[SUM_PS, i] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + p_s_rho + p_s_g
+    sums[SUM_PSR, i] = p_s_rho
+    sums[SUM_PSG, i] = p_s_g
+    sums[SUM_PAV, i] = vi * (ux * wp.float64(fav[0]) + uy * wp.float64(fav[1]))
     sums[SUM_PB, i] = vi * (ux * wp.float64(mp_b[0]) + uy * wp.float64(mp_b[1])) + vi * pr * wp.float64(cu_b)
     a_ff = vi * (ux * wp.float64(mp_f[0]) + uy * wp.float64(mp_f[1]))
     c_ff = vi * pr * wp.float64(cu_f)
@@ -329,6 +351,7 @@ def rhs_finish(
     maxs[MAX_ACC, i] = wp.float64(wp.length(acc))
     maxs[MAX_NUEFF, i] = wp.float64((prm.mu + mti) / rhoi)
     maxs[MAX_NUD, i] = wp.float64(ndi)
+    maxs[MAX_KD, i] = wp.float64(a.kd)
     maxs[MAX_U, i] = wp.float64(wp.length(ui))
     maxs[MAX_P, i] = wp.float64(pi)
     maxs[MAX_NEGP, i] = wp.float64(-pi)

@@ -9,7 +9,7 @@ Dummy particles have δu = 0; les-sph has no shifting.
 """
 import warp as wp
 
-from .sph import SCHEME_LES_SPH, SPHParams, wall_gaps, wall_normal
+from .sph import SCHEME_LES_SPH, SHIFT_TRUNCATED, SPHParams, wall_gaps, wall_normal
 
 wp.set_module_options({"enable_backward": False})
 
@@ -41,10 +41,32 @@ def freeze_shift_mask(prm: SPHParams, lam: wp.array(dtype=float), fs: wp.array(d
     mask_out[i] = off
 
 
+@wp.func
+def remove_truncation_component(prm: SPHParams, d: wp.vec2, gamma: wp.vec2, flagged: int):
+    """δu − w (δu·Γ̂) Γ̂ with w = min(1, |Γ| h / τ_t), and w = 1 at free-surface and vicinity particles.
+
+    Γ_i = Σ_j ∇_i W_ij V_j vanishes for a full support and reaches |Γ| h ≈ 0.7 at a flat surface. The pair sums
+    of (33) carry 2 ρ_i δu_i·Γ_i (continuity) and 2 ρ_i u_i (δu_i·Γ_i) (momentum), which are not the continuum's
+    δu·∇ρ but a spurious source wherever the support is truncated, flagged as free surface or not (voids, jets,
+    fragments). Removing the component of δu along Γ_i removes that source exactly, and where the support is
+    truncated Γ̂ is the normal to the fluid, so this is the paper's "normal component nullified" carried to every
+    truncated support. The weight is continuous in |Γ|, so a particle crossing τ_t inside a step does not switch
+    its shifting on or off between RK stages (docs/shifting.md)."""
+    gl = wp.length(gamma)
+    if gl <= 0.0:
+        return d
+    w = wp.min(1.0, gl * prm.h / prm.shift_trunc)
+    if flagged != 0:
+        w = 1.0
+    gh = gamma / gl
+    return d - w * wp.dot(d, gh) * gh
+
+
 @wp.kernel
 def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.array(dtype=wp.vec2),
-                      fs: wp.array(dtype=int), off: wp.array(dtype=int), shift_sum: wp.array(dtype=wp.vec2),
-                      uij_max: wp.array(dtype=float), du_out: wp.array(dtype=wp.vec2)):
+                      gamma: wp.array(dtype=wp.vec2), fs: wp.array(dtype=int), off: wp.array(dtype=int),
+                      shift_sum: wp.array(dtype=wp.vec2), uij_max: wp.array(dtype=float),
+                      du_out: wp.array(dtype=wp.vec2)):
     i = wp.tid()
     d = wp.vec2(0.0, 0.0)
     if prm.shifting != 0 and prm.scheme != SCHEME_LES_SPH:
@@ -52,6 +74,8 @@ def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.arr
         f = fs[i]
         if off[i] != 0:
             d = wp.vec2(0.0, 0.0)
+        elif prm.shift_surface == SHIFT_TRUNCATED:
+            d = remove_truncation_component(prm, d, gamma[i], f)
         elif f != 0:
             n = normal[i]
             d = d - wp.dot(d, n) * n

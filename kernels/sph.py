@@ -16,6 +16,9 @@ ALE_NONE = wp.constant(0)
 ALE_PAIR = wp.constant(1)  # the pair sums as printed in (33)
 ALE_GRADIENT = wp.constant(2)  # their continuum value δu·∇ρ, ρ(δu·∇)u + u(δu·∇ρ) from the renormalised gradients
 ALE_TRANSPORT = wp.constant(3)  # continuity follows the particles, −ρ_i Σ_j δu_ji·∇W V_j; momentum without ALE terms
+# Which particles lose the normal component of the shifting velocity (numerics.shifting_surface)
+SHIFT_FLAGGED = wp.constant(0)  # free-surface and vicinity particles: (I − n⊗n) δu (spec §2.7)
+SHIFT_TRUNCATED = wp.constant(1)  # every particle in proportion to the truncation of its support (docs/shifting.md)
 
 
 @wp.struct
@@ -48,6 +51,8 @@ class SPHParams:
     ale_free_surface: int  # 0: no ALE terms for free-surface / vicinity particles (diagnostic)
     ale_sun: int  # 1: add −ρ_i u_i Σ δu_ji·∇W V_j (Sun et al. 2019), spec §2.6
     shift_cap: float  # |δu_i| ≤ shift_cap · max_j |u_ij|, the robustness cap of (37) (paper: 1/2)
+    shift_surface: int  # SHIFT_FLAGGED or SHIFT_TRUNCATED
+    shift_trunc: float  # τ_t: |Γ_i| h at which the whole component of δu along Γ_i is removed (SHIFT_TRUNCATED)
     shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)
     wall_contact: int  # 1: the contact spring of boundary.wall_contact_acceleration acts within Δr/4 of a wall
     wall_tension: int  # 1: fluid–dummy pressure pairs may attract; 0: a pair in tension drops out (kernels/rhs.py)

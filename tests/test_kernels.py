@@ -179,15 +179,18 @@ def test_pairwise_momentum_conservation(device, heave_case, ov):
 
 
 def test_artificial_viscosity_only_dissipates(device, heave_case):
-    """Monaghan's artificial viscosity (les-sph option) adds a dissipative power: on the same random block
-    P_V(α = 0.1) < P_V(α = 0) ≤ 0, and the extra power is that of the approaching pairs only (a uniformly
-    expanding block, every pair separating, feels none of it)."""
-    from warpsph.kernels.rhs import SUM_PV
-    pv = {}
+    """Monaghan's artificial viscosity (les-sph option) adds a dissipative power of its own, booked as P_AV (a
+    numerical term, part of E_N) and not in the physical viscosity's P_V: on the same random block P_AV(α = 0.1)
+    < 0 = P_AV(α = 0), P_V the same for both α, and the extra power is that of the approaching pairs only (a
+    uniformly expanding block, every pair separating, feels none of it)."""
+    from warpsph.kernels.rhs import SUM_PAV, SUM_PV
+    pv, pav = {}, {}
     for a in (0.0, 0.1):
         m, f = _random_block(device, heave_case, **{"numerics.scheme": "les-sph", "numerics.les_artificial_viscosity": a})
         pv[a] = f["sums"][:, SUM_PV].sum()
-    assert pv[0.0] <= 0.0 and pv[0.1] < pv[0.0] - 0.1 * abs(pv[0.0])
+        pav[a] = f["sums"][:, SUM_PAV].sum()
+    assert pv[0.0] <= 0.0 and pv[0.1] == pytest.approx(pv[0.0], rel=1e-12)
+    assert pav[0.0] == 0.0 and pav[0.1] < -0.1 * abs(pv[0.0])
     # uniform expansion u = k (x − x_c): u_ij·r_ij = k |r_ij|² > 0 for every pair
     out = {}
     for a in (0.0, 0.1):

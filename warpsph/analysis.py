@@ -80,7 +80,7 @@ PAPER_REFERENCE = {
     "one_minus_r2_N200": 7.3e-5,
     "rate_N100_table1_mean": -2.780,    # mean of Table I (10 realisations)
     "rate_1D_inelastic": -4.57,         # ballistic model (paper: -4.6)
-    "split_8T_N200": {"E_Vturb": 0.61, "E_N": 0.37, "E_V": 0.02},
+    "split_8T_N200": {"E_Vturb": 0.61, "E_N": 0.37, "E_V": 0.02},  # the paper has no wall term (E_B = 0)
     "first_impact_t_over_T_N200": 0.56,
     "dP_printed": 42.48,                # W(/m) as printed in the paper
 }
@@ -88,7 +88,7 @@ PAPER_REFERENCE = {
 _REQUIRED = ("t", "E_diss")
 _OPTIONAL = ("step", "dt", "dt_bound", "y_tank", "v_tank", "a_tank", "E_K",
              "E_P", "E_C", "E_V", "E_Vturb", "E_N", "E_delta", "E_shift",
-             "E_B", "eps", "P_V", "P_Vturb", "P_delta", "P_shift", "P_B",
+             "E_shift_rho", "E_shift_u", "E_shift_g", "E_AV", "E_B", "eps", "P_V", "P_Vturb", "P_delta", "P_shift", "P_B",
              "P_NF", "P_ext", "P_diss", "R_FF", "F_y", "F_y_wall",
              "E_M_inertial", "E_M_inertial_direct", "E_M_stat", "E_M_dyn",
              "W_ext_dyn", "u_max", "p_max", "p_min", "p_probe")
@@ -818,6 +818,50 @@ def _safe_div(a, b):
         return float("nan")
 
 
+def split_components(S) -> Optional[Dict[str, np.ndarray]]:
+    """The parts of E_diss as the paper defines them: E_V, E_Vturb, E_N = E_δ + E_shift (+ les-sph's E_AV), and the
+    walls' E_B on its own (the paper's walls do no work; ours are a discrete residual). Files written before E_N
+    left out E_B carry E_delta and E_shift, from which E_N is rebuilt the same way. None if a part is missing."""
+    if not all(c in S for c in ("E_V", "E_Vturb")):
+        return None
+    if "E_delta" in S and "E_shift" in S:
+        EN = S["E_delta"] + S["E_shift"] + (S["E_AV"] if "E_AV" in S else 0.0)
+    elif "E_N" in S:
+        EN = S["E_N"]
+    else:
+        return None
+    out = {"E_V": S["E_V"], "E_Vturb": S["E_Vturb"], "E_N": EN}
+    if "E_B" in S and "E_delta" in S:
+        out["E_B"] = S["E_B"]
+    return out
+
+
+def _split_at(t, comps, Ed, S, tsp, T, dE) -> Dict[str, Any]:
+    """The energy split at t = tsp: each part, its share of their sum (= E_diss), and the parts of E_N and of
+    E_shift (continuity, momentum and position terms) where the file has them."""
+    sp = energy_split(t, comps, tsp)
+    E_diss_at = float(np.interp(tsp, t, Ed))
+    split = {
+        "t": tsp, "t_over_T": tsp / T,
+        "values": sp["values"],
+        "over_dE": {c: _safe_div(v, dE) for c, v in sp["values"].items()},
+        "fractions": sp["fractions"],
+        "total": sp["total"], "total_over_dE": _safe_div(sp["total"], dE),
+        "E_diss": E_diss_at, "E_diss_over_dE": _safe_div(E_diss_at, dE),
+        "E_diss_minus_total_over_dE": _safe_div(E_diss_at - sp["total"], dE),
+    }
+    parts = [c for c in ("E_delta", "E_shift", "E_AV") if c in S]
+    if parts:
+        pv = {c: float(np.interp(tsp, t, S[c])) for c in parts}
+        EN = sp["values"]["E_N"]
+        split["E_N_parts"] = pv
+        split["E_N_parts_fraction_of_E_N"] = {c: _safe_div(v, EN) for c, v in pv.items()}
+    sparts = [c for c in ("E_shift_rho", "E_shift_u", "E_shift_g") if c in S]
+    if sparts:
+        split["E_shift_parts_over_dE"] = {c: _safe_div(float(np.interp(tsp, t, S[c])), dE) for c in sparts}
+    return split
+
+
 def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
                  impact_kwargs: Optional[dict] = None):
     """Analyse a warpsph HDF5 run file; return one JSON-serialisable dict
@@ -920,8 +964,8 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
 
     # ---- split ---------------------------------------------------------
     split = None
-    comp_names = [c for c in ("E_V", "E_Vturb", "E_N") if c in S]
-    if len(comp_names) == 3:
+    comps = split_components(S)
+    if comps is not None:
         if tsp_arg is None:
             tsp = float(t[-1])
         else:
@@ -932,23 +976,7 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
             if tsp < t[0]:
                 notes.append(f"t_split = {tsp:g} s before the first sample; using t = {t[0]:g} s")
                 tsp = float(t[0])
-        sp = energy_split(t, {c: S[c] for c in comp_names}, tsp)
-        E_diss_at = float(np.interp(tsp, t, Ed))
-        split = {
-            "t": tsp, "t_over_T": tsp / T if has_T else float("nan"),
-            "values": sp["values"],
-            "over_dE": {c: _safe_div(v, dE) for c, v in sp["values"].items()},
-            "fractions": sp["fractions"],
-            "total": sp["total"], "total_over_dE": _safe_div(sp["total"], dE),
-            "E_diss": E_diss_at, "E_diss_over_dE": _safe_div(E_diss_at, dE),
-            "E_diss_minus_total_over_dE": _safe_div(E_diss_at - sp["total"], dE),
-        }
-        parts = [c for c in ("E_delta", "E_shift", "E_B") if c in S]
-        if parts:
-            pv = {c: float(np.interp(tsp, t, S[c])) for c in parts}
-            EN = sp["values"]["E_N"]
-            split["E_N_parts"] = {c: v for c, v in pv.items()}
-            split["E_N_parts_fraction_of_E_N"] = {c: _safe_div(v, EN) for c, v in pv.items()}
+        split = _split_at(t, comps, Ed, S, tsp, T if has_T else float("nan"), dE)
     else:
         missing = [c for c in ("E_V", "E_Vturb", "E_N") if c not in S]
         notes.append(f"energy split skipped: missing series {missing}")
@@ -1204,7 +1232,9 @@ def format_report(res: Mapping[str, Any]) -> str:
     sec("energy split of E_diss")
     if sp:
         kv("at t", _fmt(sp.get("t"), ".5g"), "s", f"{_fmt(sp.get('t_over_T'))} T")
-        for c in ("E_V", "E_Vturb", "E_N"):
+        for c in ("E_V", "E_Vturb", "E_N", "E_B"):
+            if c not in sp["values"]:
+                continue
             kv(c, _fmt(sp["values"].get(c), ".5g"), "J/m",
                f"{_fmt(sp['over_dE'].get(c), '.4f')} ΔE, {100 * (sp['fractions'].get(c) or float('nan')):.1f} %")
         kv("sum", _fmt(sp.get("total"), ".5g"), "J/m", f"{_fmt(sp.get('total_over_dE'), '.4f')} ΔE")
@@ -1212,6 +1242,8 @@ def format_report(res: Mapping[str, Any]) -> str:
            f"{_fmt(sp.get('E_diss_over_dE'), '.4f')} ΔE; E_diss − sum = {_fmt(sp.get('E_diss_minus_total_over_dE'), '.2g')} ΔE")
         for c, f in (sp.get("E_N_parts_fraction_of_E_N") or {}).items():
             kv(f"  {c} / E_N", f"{100 * f:.1f} %" if f is not None else "n/a")
+        for c, f in (sp.get("E_shift_parts_over_dE") or {}).items():
+            kv(f"  {c}", _fmt(f, ".4f"), "ΔE")
         kv("paper (8T, N=200)", "E_Vturb 61 %, E_N 37 %, E_V ≈ 2 %")
     else:
         lines.append("  skipped (see notes)")

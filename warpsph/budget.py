@@ -22,13 +22,17 @@ SERIES_META = {
     "E_K": ("J/m", "tank-frame kinetic energy ½Σ m|û|²"),
     "E_P": ("J/m", "tank-frame potential energy Σ m g ŷ (gravity only)"),
     "E_C": ("J/m", "elastic energy Σ m e(ρ) (12): c0²[ln(ρ/ρ0)+ρ0/ρ−1] or Tait's (numerics.eos_gamma)"),
-    "E_diss": ("J/m", "dissipated energy ∫(P_V+P_Vturb+P_N)dt (42), ≤ 0"),
+    "E_diss": ("J/m", "dissipated energy ∫(P_V+P_Vturb+P_N+P_B)dt (42), ≤ 0"),
     "E_diss_28": ("J/m", "dissipated energy from eq. (28), tank-frame form: Δ(Ê_M+E_C) + ∫M a_tank v̂_G dt"),
     "E_V": ("J/m", "∫P_V dt, laminar viscous dissipation"),
     "E_Vturb": ("J/m", "∫P_Vturb dt, turbulent (Smagorinsky / SPS) dissipation"),
-    "E_N": ("J/m", "∫P_N dt = E_delta + E_shift + E_B, numerical part"),
+    "E_N": ("J/m", "∫P_N dt = E_delta + E_shift + E_AV, the numerical diffusion of the scheme (paper: P_δ + P(δu))"),
     "E_delta": ("J/m", "∫P_δ dt, density diffusion"),
     "E_shift": ("J/m", "∫P(δu) dt, particle shifting (continuity, momentum, position)"),
+    "E_shift_rho": ("J/m", "part of E_shift: ∫Σ V (p/ρ) C^δu dt, the shifting's term of the continuity equation"),
+    "E_shift_u": ("J/m", "part of E_shift: ∫Σ V û·M^δu dt, the ALE terms of the momentum equation"),
+    "E_shift_g": ("J/m", "part of E_shift: ∫Σ g m δv dt, the potential energy of the shifted positions"),
+    "E_AV": ("J/m", "∫P_AV dt, les-sph's artificial viscosity (numerics.les_artificial_viscosity; 0 otherwise)"),
     "E_B": ("J/m", "∫P_B dt, pressure work at the dummy walls (discrete residual), E_contact included"),
     "E_contact": ("J/m", "∫P_contact dt, the part of E_B done by the wall contact spring"),
     "eps": ("J/m", "closure residual [Ê_M+E_C](t)−[Ê_M+E_C](0)−Σ W_X(t)"),
@@ -36,11 +40,12 @@ SERIES_META = {
     "P_Vturb": ("W/m", "turbulent viscous power (40)"),
     "P_delta": ("W/m", "density-diffusion power Σ m p/ρ² D"),
     "P_shift": ("W/m", "shifting power P(δu)"),
+    "P_AV": ("W/m", "power of les-sph's artificial viscosity"),
     "P_B": ("W/m", "dummy-wall pressure power (P_contact included)"),
     "P_contact": ("W/m", "power of the wall contact spring (part of P_B)"),
     "P_NF": ("W/m", "non-inertial power −M a_tank v̂_G (31)"),
     "P_ext": ("W/m", "external power v_tank F_y"),
-    "P_diss": ("W/m", "P_V+P_Vturb+P_N"),
+    "P_diss": ("W/m", "P_V+P_Vturb+P_N+P_B"),
     "R_FF": ("W/m", "fluid–fluid pressure/compression power, zero in exact arithmetic"),
     "R_FF_abs": ("W/m", "Σ|terms| of R_FF (its round-off scale)"),
     "F_y": ("N/m", "total vertical force of the tank on the fluid Σ m dv̂/dt + M(g+a_tank)"),
@@ -72,7 +77,7 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
                                                      "E_K", "E_P", "E_C", "R_FF", "R_FF_abs", "F_y_wall",
                                                      "u_max", "p_max", "p_probe", "a_max", "muT_mu_max",
                                                      "nu_delta_max", "pen_max", "P_V", "P_Vturb", "P_delta", "P_shift",
-                                                     "P_B", "P_contact")}
+                                                     "P_B", "P_contact", "P_AV")}
     M = r["mass"]
     out["p_min"] = -r["neg_p_max"]
     out["E_V"] = r["W_V"]
@@ -81,11 +86,16 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
     out["E_shift"] = r["W_shift"]
     out["E_B"] = r["W_B"]
     out["E_contact"] = r["W_contact"]
-    out["E_N"] = r["W_delta"] + r["W_shift"] + r["W_B"]
-    out["E_diss"] = out["E_V"] + out["E_Vturb"] + out["E_N"]
+    out["E_AV"] = r["W_AV"]
+    out["E_shift_rho"] = r["W_shift_rho"]
+    out["E_shift_g"] = r["W_shift_g"]
+    out["E_shift_u"] = r["W_shift"] - r["W_shift_rho"] - r["W_shift_g"]
+    out["E_N"] = r["W_delta"] + r["W_shift"] + r["W_AV"]  # the paper's P_N = P_δ + P(δu); the walls' E_B apart
+    out["E_diss"] = out["E_V"] + out["E_Vturb"] + out["E_N"] + out["E_B"]
     EM_hat = r["E_K"] + r["E_P"]
     dEh = EM_hat + r["E_C"] - (ref["E_K"] + ref["E_P"] + ref["E_C"])
-    works = r["W_V"] + r["W_Vturb"] + r["W_delta"] + r["W_shift"] + r["W_B"] + r["W_NF"] + r["W_RFF"]
+    works = (r["W_V"] + r["W_Vturb"] + r["W_delta"] + r["W_shift"] + r["W_AV"] + r["W_B"] + r["W_NF"]
+             + r["W_RFF"])
     out["eps"] = dEh - works
     out["E_diss_28"] = dEh - r["W_NF"]
     out["P_NF"] = -r["a_tank"] * r["Mv"]
@@ -99,5 +109,5 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
     out["E_M_dyn"] = EM_hat + v * r["Mv"]
     out["W_ext"] = r["W_ext"]
     out["W_ext_dyn"] = r["W_ext_dyn"]
-    out["P_diss"] = r["P_V"] + r["P_Vturb"] + r["P_delta"] + r["P_shift"] + r["P_B"]
+    out["P_diss"] = r["P_V"] + r["P_Vturb"] + r["P_delta"] + r["P_shift"] + r["P_AV"] + r["P_B"]
     return out

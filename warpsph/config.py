@@ -389,12 +389,16 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
         "wall_model": _Key(_Enum("adami", "ghost"), "adami"),  # docs/walls.md
         "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
-        "ale_terms": _Key(_Enum("transport", "none", "pair", "gradient"), "transport"),  # docs/walls.md
+        "ale_terms": _Key(_Enum("transport", "none", "pair", "gradient"), "transport"),  # docs/shifting.md
         "ale_free_surface": _Key(_Bool(), True),
+        "shifting_surface": _Key(_Enum("flagged", "truncated"), "flagged"),  # docs/shifting.md
+        "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05),  # docs/shifting.md
         "cfl_c": _Key(_POS, 1.5),
         "cfl_v": _Key(_POS, 0.125),
         "cfl_a": _Key(_POS, 0.5),
         "cfl_delta": _Key(_POS, 0.125),
+        "delta_bound": _Key(_Enum("operator", "nu_max", "off"), "operator"),  # docs/time_step.md
+        "cfl_delta_operator": _Key(_Num(gt=0.0, le=1.0), 0.5),  # docs/time_step.md
         "wall": _Key(_Enum("free-slip", "no-slip"), "free-slip"),
         "boundary_layers": _Key(_Num(integer=True, ge=4), 4),
         "fs_lambda_fs": _Key(_UNIT, 0.2),
@@ -525,10 +529,14 @@ class Numerics:
     shifting_wall_clip: float
     ale_terms: str
     ale_free_surface: bool
+    shifting_surface: str
+    shifting_truncation: float
     cfl_c: float
     cfl_v: float
     cfl_a: float
     cfl_delta: float
+    delta_bound: str
+    cfl_delta_operator: float
     wall: str
     boundary_layers: int
     fs_lambda_fs: float

@@ -12,7 +12,7 @@ import numpy as np
 import warp as wp
 
 from warpsph.kernels.motion import MotionParams
-from warpsph.kernels.sph import SCHEME_DELTA_LES, SCHEME_LES_SPH, SPHParams
+from warpsph.kernels.sph import SCHEME_DELTA_LES, SCHEME_LES_SPH, SHIFT_FLAGGED, SHIFT_TRUNCATED, SPHParams
 from warpsph.kernels.integrate import StepParams
 
 __all__ = ["Model", "build_model", "eos_density_np", "lattice", "wendland_grad_np", "wendland_w_np"]
@@ -200,6 +200,8 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.wall_contact = int(bool(num.wall_contact))
     prm.shift_wall_clip = float(num.shifting_wall_clip) * dy
     prm.shift_cap = float(num.shifting_cap)
+    prm.shift_surface = int(SHIFT_TRUNCATED) if num.shifting_surface == "truncated" else int(SHIFT_FLAGGED)
+    prm.shift_trunc = float(num.shifting_truncation)
     prm.scheme = int(SCHEME_LES_SPH) if num.scheme == "les-sph" else int(SCHEME_DELTA_LES)
     prm.lambda_fs = num.fs_lambda_fs
     prm.lambda_int = num.fs_lambda_interior
@@ -222,7 +224,8 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     sp.cfl_v = wp.float64(num.cfl_v)
     sp.cfl_a = wp.float64(num.cfl_a)
     sp.cfl_delta = wp.float64(num.cfl_delta)
-    sp.use_delta_bound = 1
+    sp.delta_bound = {"off": 0, "nu_max": 1, "operator": 2}[num.delta_bound]
+    sp.cfl_delta_op = wp.float64(num.cfl_delta_operator)
     sp.dt_fixed = wp.float64(0.0)
     sp.t_end = wp.float64(case.run_end_time)
 

@@ -155,6 +155,7 @@ class SolverDeltaLES:
         self.grad_u, self.mu_t, self.nu_delta, self.tau = z(nf, wp.mat22), z(nf, float), z(nf, float), z(nf, wp.mat22)
         self.vort, self.shift_sum, self.uij_max, self.n_neigh = z(nf, float), z(nf, wp.vec2), z(nf, float), z(nf, int)
         self.fs_raw, self.fs, self.shift_off = z(nf, int), z(nf, int), z(nf, int)
+        self.gamma, self.fill = z(nf, wp.vec2), z(nf, float)  # Γ_i = Σ_j ∇W V_j, Σ_j W V_j (kernels/gradients.py)
         self.stage_sum = z((4, rhs.N_SUM), wp.float64)
         self.stage_max = z((4, rhs.N_MAX), wp.float64)
         self.red_sum = _Reducer(nf, rhs.N_SUM, int(reduce.OP_SUM), dev)
@@ -218,12 +219,13 @@ class SolverDeltaLES:
         else:
             wp.launch(boundary.dummy_wall_update, nb, inputs=[prm, gid, x, u, rho, self.p, self.kin, s])
         grad_out = [self.lam, self.normal, self.grad_rho, self.grad_u, self.mu_t, self.nu_delta, self.tau, self.vort,
-                    self.shift_sum, self.uij_max, self.n_neigh]
+                    self.shift_sum, self.uij_max, self.n_neigh, self.gamma, self.fill]
         K = self.lanes
         if K > 1:
             wp.launch(gradients.gradients_lanes, (nf, K),
                       inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror, K, self.part_grad])
-            wp.launch(gradients.gradients_combine, nf, inputs=[prm, self.part_grad, K, rho], outputs=grad_out)
+            wp.launch(gradients.gradients_combine, nf, inputs=[prm, self.part_grad, K, rho, self.vol],
+                      outputs=grad_out)
         else:
             wp.launch(gradients.renormalised_gradients, nf,
                       inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror], outputs=grad_out)
@@ -231,8 +233,8 @@ class SolverDeltaLES:
             wp.launch(free_surface.detect_free_surface, nf, inputs=[prm, gid, x, self.lam, self.normal, self.fs_raw])
             wp.launch(free_surface.mark_vicinity, nf, inputs=[prm, gid, x, self.fs_raw, self.fs])
             wp.launch(shifting.freeze_shift_mask, nf, inputs=[prm, self.lam, self.fs, self.n_neigh, self.shift_off])
-        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.normal, self.fs, self.shift_off, self.shift_sum,
-                                                           self.uij_max, self.ds])
+        wp.launch(shifting.shifting_velocity, nf, inputs=[prm, x, self.normal, self.gamma, self.fs,
+                                                           self.shift_off, self.shift_sum, self.uij_max, self.ds])
         rhs_out = [self.kx, self.ku, self.kr, self.sums, self.maxs]
         if K > 1:
             wp.launch(rhs.fluid_rhs_lanes, (nf, K),
@@ -425,6 +427,7 @@ class SolverDeltaLES:
             "p": o(self.p.numpy()), "lam": o(self.lam.numpy()), "normal": o(self.normal.numpy()),
             "fs": o(self.fs.numpy()), "mu_t": o(self.mu_t.numpy()), "nu_delta": o(self.nu_delta.numpy()),
             "vort": o(self.vort.numpy()), "ds": o(self.ds.numpy()), "n_neigh": o(self.n_neigh.numpy()),
+            "gamma": o(self.gamma.numpy()), "fill": o(self.fill.numpy()), "shift_sum": o(self.shift_sum.numpy()),
             "dudt": o(self.ku.numpy()), "drhodt": o(self.kr.numpy()), "p_wall": self.p.numpy()[nf:],
             "sums": o(self.sums.numpy()[:, :nf].T),
             "maxs": o(self.maxs.numpy()[:, :nf].T),

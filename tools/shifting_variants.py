@@ -1,0 +1,153 @@
+"""Where the energy goes with each treatment of the particle shifting (docs/shifting.md).
+
+    python tools/shifting_variants.py run   --N 100 --periods 4 --out DIR [--device cuda:0] [--only a,b] [--jobs 7]
+    python tools/shifting_variants.py table DIR [--md]
+
+`run` starts one `warpsph run heave_tank` per variant (the shipped case, unperturbed lattice, seed 0; all at once
+unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose file is incomplete is resumed from its checkpoint,
+a complete one is skipped, so the command can be repeated across device calls. `table` prints one row per variant
+from the files: the works E_shift, E_δ, E_B, E_V, E_Vturb and E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end,
+the largest per-period increment of E_shift (≤ 0: the shifting takes energy out in every period), the rate P̄/ΔP
+and R² of the regression over the whole run, the split of E_diss, the kernel fill of the snapshots (min / mean over
+time of `analysis.kernel_fill`), the largest speed and penetration, the closure max|ε| and the share of steps per
+Δt bound.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+VARIANTS = {  # name: --set overrides of the shipped heave case
+    "flagged_transport": [],  # the free-surface flags and the transport continuity
+    "truncated_pair": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="pair"',
+                       "numerics.shifting_wall_clip=0"],
+    "truncated_transport": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="transport"'],
+    "truncated_transport_clip0": ['numerics.shifting_surface="truncated"', "numerics.shifting_wall_clip=0"],
+    "transport_cap_1_8": ["numerics.shifting_cap=0.125"],
+    "shifting_off": ["numerics.shifting=false"],
+}
+
+
+def _status(path):
+    from warpsph.io_hdf5 import open_run
+    if not os.path.exists(path):
+        return None
+    try:
+        with open_run(path) as f:
+            return str(f.attrs.get("status", ""))
+    except OSError:
+        return "unreadable"
+
+
+def run(args):
+    os.makedirs(args.out, exist_ok=True)
+    names = args.only.split(",") if args.only else list(VARIANTS)
+    procs = []
+    for name in names:
+        out = os.path.join(args.out, name + ".h5")
+        st = _status(out)
+        if st == "complete":
+            print(f"{name}: complete, skipped", flush=True)
+            continue
+        if st is None:
+            cmd = [sys.executable, "-m", "warpsph", "run", "heave_tank", "--N", str(args.N), "--periods",
+                   str(args.periods), "--out", out, "--quiet", "--device", args.device,
+                   "--set", f"output.snapshot_every={args.snapshot_every}"]
+            for s in VARIANTS[name]:
+                cmd += ["--set", s]
+        else:
+            cmd = [sys.executable, "-m", "warpsph", "run", "--resume", out, "--quiet"]
+        while sum(p.poll() is None for _, p in procs) >= args.jobs:
+            time.sleep(2)
+        log = open(os.path.join(args.out, name + ".log"), "a")
+        procs.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
+        print(f"{name}: started ({'resume' if st else 'new'})", flush=True)
+    for name, p in procs:
+        print(f"{name}: exit {p.wait()}", flush=True)
+
+
+def _fill(f, h, L, D, area):
+    from warpsph.analysis import kernel_fill
+    x = f["frames/x"]
+    vals = [kernel_fill(x[k], L, D, h, area) for k in range(x.shape[0])]
+    vals = np.array([v for v in vals if np.isfinite(v)])
+    return (float(vals.min()), float(vals.mean())) if vals.size else (float("nan"), float("nan"))
+
+
+def row(path):
+    """The table's numbers for one run file."""
+    from warpsph.analysis import analyze_file
+    from warpsph.io_hdf5 import open_run
+    a = analyze_file(path)
+    with open_run(path) as f:
+        S = {k: f["series"][k][()] for k in ("t", "E_shift", "E_delta", "E_B", "E_V", "E_Vturb", "E_N", "E_diss",
+                                               "u_max", "pen_max", "eps", "dt_bound", "step")}
+        at = f.attrs
+        T, dE, h, L, D = (float(at["T"]), float(at["dE"]), float(at["h"]), float(at["L"]), float(at["D"]))
+        area = L * float(at["H"]) / f["frames/x"].shape[1]
+        fill = _fill(f, h, L, D, area)
+        status = str(at.get("status", ""))
+    t = S["t"]
+    per = [float(np.interp(min(k + 1, t[-1] / T) * T, t, S["E_shift"]) - np.interp(k * T, t, S["E_shift"]))
+           for k in range(int(np.ceil(t[-1] / T - 1e-9)))]
+    b = np.rint(S["dt_bound"]).astype(int)
+    reg = a.get("regression_full") or {}
+    sp = (a.get("split") or {}).get("fractions", {})
+    return {
+        "t/T": t[-1] / T, "status": status,
+        **{k: S[k][-1] / dE for k in ("E_shift", "E_delta", "E_B", "E_V", "E_Vturb", "E_N", "E_diss")},
+        "E_shift_period_max": max(per) / dE if per else float("nan"),
+        "rate": reg.get("rate_over_dP", float("nan")), "R2": reg.get("r2", float("nan")),
+        "split": {k: sp.get(k, float("nan")) for k in ("E_Vturb", "E_N", "E_V", "E_B")},
+        "fill_min": fill[0], "fill_mean": fill[1], "u_max": float(S["u_max"].max()),
+        "pen_max": float(S["pen_max"].max()), "eps_max": float(np.abs(S["eps"]).max()) / dE,
+        "steps_per_T": float(S["step"][-1]) / (t[-1] / T),
+        "bounds": {k: float(np.mean(b == i)) for i, k in enumerate(("c", "v", "a", "δ"))},
+    }
+
+
+def table(args):
+    names = [n for n in VARIANTS if os.path.exists(os.path.join(args.dir, n + ".h5"))]
+    print("| variant | t/T | E_shift | max E_shift per T | E_δ | E_B | E_V | E_Vturb | E_N | E_diss | rate (R²) | "
+          "split Vturb / N / V / B % | fill min / mean | u_max m/s | pen Δr | max\\|ε\\| | steps/T | Δt bound c/v/a/δ |")
+    print("|" + "---|" * 18)
+    for n in names:
+        try:
+            r = row(os.path.join(args.dir, n + ".h5"))
+        except Exception as exc:  # a file still being written or failed: say so in its row
+            print(f"| {n} | unreadable: {exc} |")
+            continue
+        s = r["split"]
+        bnd = r["bounds"]
+        print(f"| {n} | {r['t/T']:.2f} | {r['E_shift']:+.3f} | {r['E_shift_period_max']:+.3f} | {r['E_delta']:.3f} | "
+              f"{r['E_B']:+.3f} | {r['E_V']:.3f} | {r['E_Vturb']:.3f} | {r['E_N']:.3f} | {r['E_diss']:.3f} | "
+              f"{r['rate']:.3f} ({r['R2']:.4f}) | {100 * s['E_Vturb']:.0f} / {100 * s['E_N']:.0f} / "
+              f"{100 * s['E_V']:.0f} / {100 * s['E_B']:.0f} | {r['fill_min']:.3f} / {r['fill_mean']:.3f} | "
+              f"{r['u_max']:.1f} | {r['pen_max']:.2f} | {r['eps_max']:.1e} | {r['steps_per_T']:.0f} | "
+              f"{bnd['c']:.2f}/{bnd['v']:.2f}/{bnd['a']:.2f}/{bnd['δ']:.2f} |")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run (or resume) the variants")
+    r.add_argument("--N", type=int, default=100)
+    r.add_argument("--periods", type=float, default=4.0)
+    r.add_argument("--out", required=True)
+    r.add_argument("--device", default="auto")
+    r.add_argument("--only", default="", help="comma-separated variant names (default: all)")
+    r.add_argument("--jobs", type=int, default=len(VARIANTS), help="runs at once")
+    r.add_argument("--snapshot-every", type=float, default=0.25, help="periods between snapshots (kernel fill)")
+    t = sub.add_parser("table", help="print the table from the run files")
+    t.add_argument("dir")
+    a = p.parse_args(argv)
+    run(a) if a.cmd == "run" else table(a)
+
+
+if __name__ == "__main__":
+    main()
