@@ -1,4 +1,4 @@
-"""Command line: ``warpsph run | analyze | ballistic | replay | plot | study``."""
+"""Command line: ``warpsph run | analyze | ballistic | replay | plot | study | export``."""
 from __future__ import annotations
 
 import argparse
@@ -163,7 +163,7 @@ def build_parser():
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_ballistic)
 
-    for extra in ("replay", "plot", "study"):
+    for extra in ("replay", "plot", "study", "export"):
         try:
             mod = __import__(f"warpsph.cli_{extra}", fromlist=["register"])
             mod.register(sub)
