@@ -163,3 +163,34 @@ def test_vtk_reads_the_exports(run_file, tmp_path):
     o = p.GetOutput()
     assert o.GetNumberOfVerts() == fr["x"].shape[1]
     np.testing.assert_array_equal(vtk_to_numpy(o.GetPointData().GetArray("rho")), fr["rho"][1])
+
+
+def test_run_file_layout(run_file):
+    """Per-particle masses and ids, integer snapshot steps, compressed snapshot datasets."""
+    with h5py.File(run_file, "r") as f:
+        m, ids = f["fluid/mass"][()], f["fluid/id"][()]
+        nf = f.attrs["n_fluid"]
+        assert m.shape == ids.shape == (nf,) and m.dtype == np.float32 and ids.dtype.kind == "i"
+        np.testing.assert_array_equal(ids, np.arange(nf))
+        assert m.min() > 0 and float(m.sum()) == pytest.approx(float(f.attrs["mass"]), rel=1e-6)
+        step = f["frames/step"]
+        assert step.dtype.kind == "i"
+        ser_t, ser_step = f["series/t"][()], f["series/step"][()]
+        for t, s in zip(f["frames/t"][()], step[()]):  # a snapshot is the state at the start of its step
+            assert s == int(ser_step[np.argmin(np.abs(ser_t - t))])
+        for name in ("x", "u", "p", "fs"):
+            assert f["frames"][name].compression == "gzip" and f["frames"][name].shuffle
+
+
+def test_older_file_without_masses(run_file, tmp_path):
+    """A file of the older layout (no /fluid, float steps) still exports, without the mass column."""
+    old = tmp_path / "old.h5"
+    with h5py.File(run_file, "r") as src, h5py.File(old, "w") as f:
+        for k in ("frames", "series", "boundary"):
+            src.copy(k, f)
+        del f["frames/step"]
+        f["frames/step"] = src["frames/step"][()].astype(np.float64)
+    export_csv(str(old), tmp_path / "c")
+    assert "mass" not in open(tmp_path / "c" / "fluid_0000.csv").readline()
+    root = ET.parse(export_xdmf(str(old))["out"]).getroot()
+    assert "mass" not in {a.get("Name") for a in root.iter("Attribute")}

@@ -5,7 +5,8 @@ Layout (documented in docs/output.md):
   /            attrs: code, version, status (running|complete|failed|interrupted), status_reason, scheme, N, ...
   /case_json   the validated case, JSON
   /series/<name>   1-D float64, one row per recorded step (see warpsph.budget.SERIES_META), attrs units, description
-  /frames/t, /frames/step, /frames/<field>   snapshots (F, n_fluid[, 2])
+  /fluid/mass, /fluid/id   per fluid particle, constant (absent in files written before they were added)
+  /frames/t, /frames/step (int64), /frames/<field>   snapshots (F, n_fluid[, 2]), deflate-compressed
   /boundary/x  dummy particle positions (static)
 """
 from __future__ import annotations
@@ -31,6 +32,22 @@ FRAME_FIELDS = {  # name: (trailing shape, dtype, units, description)
 }
 
 
+# One chunk per snapshot, written once: deflate (built into every HDF5, so ParaView reads it, unlike LZF) at level
+# 1 after byte shuffling; ~0.6-0.7 of the size for ~20 ms per N = 100 snapshot on a CPU core (docs/performance.md).
+FRAME_FILTERS = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+# SWMR needs the 1.10 format at least; HDF5 2.0's own format (h5py's "latest") writes a filtered dataset's layout in
+# a version that HDF5 1.14 (VTK, ParaView) cannot read, so the files keep to the 1.14 format.
+LIBVER = ("v110", "v114")
+
+
+def _write_fluid(f, model):
+    """/fluid/mass and /fluid/id: constant per fluid particle, in the snapshots' (model) order."""
+    nf = model.n_fluid
+    g = f.create_group("fluid")
+    g.create_dataset("mass", data=model.mass.numpy()[:nf].astype(np.float32)).attrs["units"] = "kg/m"
+    g.create_dataset("id", data=np.arange(nf, dtype=np.int32)).attrs["units"] = "1"
+
+
 def open_run(path):
     """Open a run file for reading, also one left by a killed writer."""
     try:
@@ -46,7 +63,7 @@ class RunWriter:
         nf = model.n_fluid
         self.fields = [f for f in fields if f in FRAME_FIELDS]
         if resume_counts is None:
-            f = h5py.File(self.path, "w", libver="latest")
+            f = h5py.File(self.path, "w", libver=LIBVER)
             f.attrs.update({k: v for k, v in attrs.items() if v is not None})
             f.attrs["status"] = "running"
             f.attrs["status_reason"] = ""
@@ -58,18 +75,19 @@ class RunWriter:
                 d = s.create_dataset(name, (0,), maxshape=(None,), dtype="f8", chunks=(4096,))
                 d.attrs["units"] = units
                 d.attrs["description"] = desc
+            _write_fluid(f, model)
             fr = f.create_group("frames")
-            for name in ("t", "step"):
-                fr.create_dataset(name, (0,), maxshape=(None,), dtype="f8", chunks=(256,))
+            for name, dtype in (("t", "f8"), ("step", "i8")):
+                fr.create_dataset(name, (0,), maxshape=(None,), dtype=dtype, chunks=(256,))
             fr["t"].attrs["units"] = "s"
             for name in self.fields:
                 shape, dtype, units, desc = FRAME_FIELDS[name]
                 d = fr.create_dataset(name, (0, nf) + shape, maxshape=(None, nf) + shape, dtype=dtype,
-                                      chunks=(1, nf) + shape)
+                                      chunks=(1, nf) + shape, **FRAME_FILTERS)
                 d.attrs["units"] = units
                 d.attrs["description"] = desc
         else:
-            f = h5py.File(self.path, "a", libver="latest")
+            f = h5py.File(self.path, "a", libver=LIBVER)
             ns, nfr = resume_counts
             for d in f["series"].values():
                 d.resize(ns, axis=0)
