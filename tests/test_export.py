@@ -173,6 +173,8 @@ def test_run_file_layout(run_file):
         assert m.shape == ids.shape == (nf,) and m.dtype == np.float32 and ids.dtype.kind == "i"
         np.testing.assert_array_equal(ids, np.arange(nf))
         assert m.min() > 0 and float(m.sum()) == pytest.approx(float(f.attrs["mass"]), rel=1e-6)
+        vol = m / f["frames/rho"][0]  # m = ρ_init ΔxΔy, particle by particle: the volumes at t = 0 are one lattice cell
+        np.testing.assert_allclose(vol, np.median(vol), rtol=1e-4)
         step = f["frames/step"]
         assert step.dtype.kind == "i"
         ser_t, ser_step = f["series/t"][()], f["series/step"][()]
