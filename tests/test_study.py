@@ -287,3 +287,16 @@ def test_missing_dask_gives_install_hint(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert rc == 2 and 'pip install "warpsph-slosh[study]"' in err
     assert not out.exists()
+
+
+def test_markdown_prints_rates_signed_as_analyze():
+    """One sign convention: the Markdown prints P̄/ΔP negative, as the JSON and `warpsph analyze` do."""
+    T, dP, dE = 0.5, 2.0, 3.0
+    t = np.linspace(0.0, 4 * T, 801)
+    ms = [{"index": j, "t": t, "E": -(2.7 + 0.1 * j) * dP * t} for j in range(3)]
+    res, _ = study.aggregate_series({100: ms}, T, dP, dE)
+    res["reference"] = {"paper_table1": study.PAPER_TABLE1}
+    md = study.format_markdown(res)
+    row = next(line for line in md.splitlines() if line.startswith("| P̄/ΔP |"))
+    assert [float(v) for v in row.strip("|").split("|")[1:4]] == pytest.approx([-2.7, -2.8, -2.9], abs=1e-3)
+    assert "−P̄" not in md and "P̄/ΔP mean -2.781" in md

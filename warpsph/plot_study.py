@@ -8,7 +8,7 @@ Figures (``FIGURES``):
                  average (Fig. 17); ``members="all"`` or a list of member indices shows others.
 ``curves_vs_N``  the ensemble-average E_diss/ΔE of each resolution with the standard deviation as error bars
                  (Fig. 18).
-``rate_vs_N``    −P̄/ΔP against N: per-period mean of the average curve ± semi-period standard deviation (Fig. 19)
+``rate_vs_N``    P̄/ΔP against N: per-period mean of the average curve ± semi-period standard deviation (Fig. 19)
                  and the mean ± standard deviation of the members' regression rates (Fig. 18's spread).
 
 ``path`` is the study directory (or its study.json / study_results.json); the results are aggregated first when
@@ -74,10 +74,6 @@ def _num(v):
     return float("nan") if v is None else float(v)
 
 
-def _neg(v):
-    return float("nan") if v is None else -float(v)
-
-
 def _fig_ensemble(ax, res, curves, opts):
     cmap = _cmap(len(_groups(res)))
     s, unit = _scale(res)
@@ -90,8 +86,8 @@ def _fig_ensemble(ax, res, curves, opts):
             ax.plot(x, row, color=col, lw=0.6, alpha=0.45)
         if np.all(np.isfinite(Es)):
             ax.fill_between(x, Em - Es, Em + Es, color=col, alpha=0.2, lw=0)
-        lab = (f"N = {N}: average of {g['n_complete']}, −P̄/ΔP = {_neg(g['average_curve']['rate_over_dP']):.4g}; "
-               f"members {_neg(g['rate_mean_over_dP']):.4g} ± {_num(g['rate_std_over_dP']):.2g}")
+        lab = (f"N = {N}: average of {g['n_complete']}, P̄/ΔP = {_num(g['average_curve']['rate_over_dP']):.4g}; "
+               f"members {_num(g['rate_mean_over_dP']):.4g} ± {_num(g['rate_std_over_dP']):.2g}")
         ax.plot(x, Em, color="k" if len(_groups(res)) == 1 else col, lw=2.0, label=lab)
         ax.set_xlabel(xl)
     ax.set_ylabel(f"E_diss{unit}")
@@ -125,10 +121,10 @@ def _fig_detrended(ax, res, curves, opts):
             row = curves[f"N{N}_detrended_members"][idx.index(i)] / s
             m = rates[i]
             ax.plot(x, row, lw=0.9, color=colours[n % len(colours)],
-                    label=f"member {i:03d}: −P̄/ΔP = {_neg(m['rate_over_dP']):.4g}, "
+                    label=f"member {i:03d}: P̄/ΔP = {_num(m['rate_over_dP']):.4g}, "
                           f"(1−R²)·10⁵ = {1e5 * m['one_minus_r2']:.1f}")
         ax.plot(x, curves[f"N{N}_detrended_mean"] / s, color="k", lw=1.8,
-                label=f"ensemble average: −P̄/ΔP = {_neg(g['average_curve']['rate_over_dP']):.4g}, "
+                label=f"ensemble average: P̄/ΔP = {_num(g['average_curve']['rate_over_dP']):.4g}, "
                       f"(1−R²)·10⁵ = {1e5 * g['average_curve']['one_minus_r2']:.1f}")
         ax.set_xlabel(xl)
         ax.set_title(opts.get("title") or f"{res.get('case', '')}, N = {N}: E_diss − P̄t (Fig. 17)")
@@ -172,7 +168,7 @@ def _fig_rate_vs_N(ax, res, curves, opts):
                 label="members' regression rates: mean ± σ")
     ax.plot(N * 0.96, av, "^", color="tab:red", ms=5, label="regression of the average curve")
     if opts.get("paper", True):
-        ax.plot([100], [res["reference"]["paper_table1"]["mean"]], "x", color="0.4", ms=7,
+        ax.plot([100], [-res["reference"]["paper_table1"]["mean"]], "x", color="0.4", ms=7,
                 label="paper, Table I mean (N = 100)")
     if N.size > 1:
         from matplotlib.ticker import NullFormatter
@@ -182,7 +178,7 @@ def _fig_rate_vs_N(ax, res, curves, opts):
         ax.set_xticklabels([str(int(n)) for n in N])
         ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("N")
-    ax.set_ylabel("−P̄/ΔP")
+    ax.set_ylabel("P̄/ΔP")
     ax.set_title(opts.get("title") or f"{res.get('case', '')}: dissipation rate against resolution (Figs. 18-19)")
     ax.legend(fontsize=7, loc="best")
 

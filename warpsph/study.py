@@ -899,16 +899,12 @@ def _f(v, spec=".4g", scale=1.0):
     return format(v * scale, spec)
 
 
-def _neg(v):
-    return None if v is None else -v
-
-
 def _pm(v, e):
     return "n/a" if v is None else f"{_f(v)} ± {_f(e)}"
 
 
 def format_markdown(results):
-    """The study as Markdown: Table I (per-member −P̄/ΔP and (1 − R²)·10⁵), members, rate against N."""
+    """The study as Markdown: Table I (per-member P̄/ΔP and (1 − R²)·10⁵), members, rate against N."""
     d = results.get("definition", {})
     lines = []
     per = d.get("periods")
@@ -925,7 +921,8 @@ def format_markdown(results):
         lines.append("")
         lines.append(f"Command: `{results['command']}`")
     lines.append("")
-    lines.append(f"Status: **{results.get('status', '?')}**. Rates are −P̄/ΔP (positive = dissipation), "
+    # rates signed as in the JSON and `warpsph analyze` (the paper's P̄/ΔP, negative = dissipation)
+    lines.append(f"Status: **{results.get('status', '?')}**. Rates are P̄/ΔP (negative = dissipation, as in `warpsph analyze`), "
                  f"ΔP = {_f(results.get('dP'), '.5g')} W/m, ΔE = {_f(results.get('dE'), '.5g')} J/m.")
     for g in results.get("groups", []):
         lines.append("")
@@ -937,41 +934,41 @@ def format_markdown(results):
         ms = g["members"]
         head = "| member | " + " | ".join(f"{m['index']:03d}" for m in ms) + " | Series average |"
         sep = "|---|" + "---|" * (len(ms) + 1)
-        r1 = "| −P̄/ΔP | " + " | ".join(_f(_neg(m["rate_over_dP"])) for m in ms) + \
-            f" | {_f(_neg(g['average_curve']['rate_over_dP']))} |"
+        r1 = "| P̄/ΔP | " + " | ".join(_f(m["rate_over_dP"]) for m in ms) + \
+            f" | {_f(g['average_curve']['rate_over_dP'])} |"
         r2 = "| (1 − R²)·10⁵ | " + " | ".join(_f(m["one_minus_r2"], ".3g", 1e5) for m in ms) + \
             f" | {_f(g['average_curve']['one_minus_r2'], '.3g', 1e5)} |"
         lines += [head, sep, r1, r2, ""]
-        lines.append(f"Members complete: {g['n_complete']}. Mean of the members' rates −P̄/ΔP = "
-                     f"{_f(_neg(g['rate_mean_over_dP']))}, standard deviation σ = {_f(g['rate_std_over_dP'])} "
+        lines.append(f"Members complete: {g['n_complete']}. Mean of the members' rates P̄/ΔP = "
+                     f"{_f(g['rate_mean_over_dP'])}, standard deviation σ = {_f(g['rate_std_over_dP'])} "
                      f"({_f(g['rate_std_relative'], '.1%') if g.get('rate_std_relative') is not None else 'n/a'}); "
-                     f"ensemble-average curve (eq. 47): {_f(_neg(g['average_curve']['rate_over_dP']))}. "
+                     f"ensemble-average curve (eq. 47): {_f(g['average_curve']['rate_over_dP'])}. "
                      f"Smallest / largest 1 − R²: member {g['one_minus_r2_min_member']:03d} / "
                      f"{g['one_minus_r2_max_member']:03d} (the two curves of Fig. 17).")
         pp = g["average_curve"].get("per_period")
         if pp:
             lines.append("")
-            lines.append(f"Per-period rate of the average curve (Fig. 19): −P̄/ΔP = {_f(_neg(pp['mean_over_dP']))} "
+            lines.append(f"Per-period rate of the average curve (Fig. 19): P̄/ΔP = {_f(pp['mean_over_dP'])} "
                          f"± {_f(pp['semi_std_over_dP'])} (semi-period σ, {pp['n_periods']} periods).")
     conv = results.get("convergence", {})
     if results.get("kind") == "convergence" and conv.get("N"):
         lines.append("")
         lines.append("## Rate against N (Figs. 18–19)")
         lines.append("")
-        lines.append("| N | members | −P̄/ΔP average curve | members mean ± σ | "
+        lines.append("| N | members | P̄/ΔP average curve | members mean ± σ | "
                      "per-period mean ± semi-period σ | (1 − R²)·10⁵ |")
         lines.append("|---|---|---|---|---|---|")
         for k, n in enumerate(conv["N"]):
-            avg = _f(_neg(conv["average_curve_rate_over_dP"][k]))
-            mem = _pm(_neg(conv["member_rate_mean_over_dP"][k]), conv["member_rate_std_over_dP"][k])
-            ppm = _pm(_neg(conv["per_period_mean_over_dP"][k]), conv["per_period_semi_std_over_dP"][k])
+            avg = _f(conv["average_curve_rate_over_dP"][k])
+            mem = _pm(conv["member_rate_mean_over_dP"][k], conv["member_rate_std_over_dP"][k])
+            ppm = _pm(conv["per_period_mean_over_dP"][k], conv["per_period_semi_std_over_dP"][k])
             lines.append(f"| {n} | {conv['n_complete'][k]} | {avg} | {mem} | {ppm} | "
                          f"{_f(conv['average_curve_one_minus_r2'][k], '.3g', 1e5)} |")
     ref = results.get("reference", {}).get("paper_table1")
     if ref:
         lines.append("")
-        lines.append(f"Paper, Table I (N = 100, 140 T, 10 realisations): mean {ref['mean']:.3f}, "
-                     f"σ = {ref['std']:.3f}, series average {ref['series_average_minus_rate_over_dP']:.2f}.")
+        lines.append(f"Paper, Table I (N = 100, 140 T, 10 realisations): P̄/ΔP mean {-ref['mean']:.3f}, "
+                     f"σ = {ref['std']:.3f}, series average {-ref['series_average_minus_rate_over_dP']:.2f}.")
     st = results.get("member_status", [])
     if st:
         lines.append("")
