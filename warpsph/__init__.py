@@ -21,13 +21,17 @@ if "warpsph.kernels" not in _sys.modules and not _os.path.isdir(_os.path.join(_h
     _sys.modules["warpsph.kernels"] = _mod
     _spec.loader.exec_module(_mod)
 
-__all__ = ["__version__", "load_case", "build_model", "State", "SolverDeltaLES", "Simulation"]
+__all__ = ["__version__", "load_case", "list_cases", "build_model", "State", "SolverDeltaLES", "Simulation",
+           "open_run"]
 
 
 def __getattr__(name):
-    if name == "load_case":
-        from warpsph.config import load_case
-        return load_case
+    if name in ("load_case", "list_cases"):
+        from warpsph import config
+        return getattr(config, name)
+    if name == "open_run":
+        from warpsph.io_hdf5 import open_run
+        return open_run
     if name == "build_model":
         from warpsph.model import build_model
         return build_model

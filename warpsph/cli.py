@@ -8,19 +8,6 @@ import sys
 
 __all__ = ["main"]
 
-EMBEDDED_CASES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
-
-
-def _resolve_case(path):
-    """A case path, or the name of a shipped case (e.g. ``heave_tank``)."""
-    if os.path.exists(path):
-        return path
-    for base in (EMBEDDED_CASES, os.path.join(os.path.dirname(__file__), "cases")):
-        cand = os.path.join(base, path if path.endswith(".toml") else path + ".toml")
-        if os.path.exists(cand):
-            return cand
-    raise FileNotFoundError(f"case file {path!r} not found (nor a shipped case of that name)")
-
 
 def _load(args):
     from warpsph.config import load_case, parse_overrides
@@ -36,7 +23,7 @@ def _load(args):
         ov["run.periods"] = None
     if getattr(args, "device", None) is not None:
         ov["run.device"] = args.device
-    return load_case(_resolve_case(args.case), overrides=ov)
+    return load_case(args.case, overrides=ov)
 
 
 def cmd_run(args):
@@ -112,7 +99,7 @@ def cmd_ballistic(args):
     if m.kind != "harmonic":
         raise SystemExit(f"warpsph ballistic: motion.kind = {m.kind!r}: the 1D model needs a harmonic heave")
     T = m.period
-    t_end = (args.periods or 4.0) * T
+    t_end = args.t_end if args.t_end is not None else (args.periods or 4.0) * T
     H, D, L, rho0 = case.fluid.fill_height, case.tank.D, case.tank.L, case.properties.rho0
     if args.gravity:
         res = ballistic_simulate(m.A, m.omega, D, H, L=L, rho0=rho0, g=case.properties.g, t_end=t_end)
@@ -122,22 +109,56 @@ def cmd_ballistic(args):
     return 0
 
 
-def build_parser():
-    p = argparse.ArgumentParser(prog="warpsph", description="δ-LES-SPH for violent sloshing (Marrone et al. 2021)")
-    sub = p.add_subparsers(dest="cmd", required=True)
+def cmd_cases(args):
+    from warpsph.config import list_cases
 
-    def case_args(q, case_required=True):
-        q.add_argument("case", nargs=None if case_required else "?", help="case TOML file or shipped case name")
-        q.add_argument("--N", type=int, help="particles across the fill height (numerics.N)")
-        q.add_argument("--periods", type=float, help="run length in forcing periods (run.periods)")
-        q.add_argument("--t-end", type=float, dest="t_end", help="run length in seconds (run.t_end)")
+    cases = list_cases()
+    w = max(map(len, cases), default=0)
+    for name, desc in cases.items():
+        print(f"{name:<{w}}  {desc}")
+    return 0
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Every option's help ends with its default, where it has one (None and off switches have none to show)."""
+
+    def _get_help_string(self, action):
+        h = action.help or ""
+        if "%(default)" in h or "default" in h or action.default in (None, False, argparse.SUPPRESS) or \
+                action.nargs == 0 or not (action.option_strings or action.nargs in ("?", "*")):
+            return h
+        return h + " (default: %(default)s)"
+
+
+def _formatter_everywhere(parser):
+    """Give every parser and sub-parser (also those registered by cli_*.py) the same help formatter."""
+    parser.formatter_class = _HelpFormatter
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            for q in a.choices.values():
+                _formatter_everywhere(q)
+
+
+def build_parser():
+    from warpsph import __version__
+
+    p = argparse.ArgumentParser(prog="warpsph", description="δ-LES-SPH for violent sloshing (Marrone et al. 2021)")
+    p.add_argument("--version", action="version", version=f"warpsph {__version__} (distribution warpsph-slosh)")
+    sub = p.add_subparsers(dest="cmd", metavar="COMMAND")
+
+    def case_args(q, case_required=True, length="the case's run.periods / run.t_end"):
+        q.add_argument("case", nargs=None if case_required else "?",
+                       help="case TOML file or shipped case name (warpsph cases lists them)")
+        q.add_argument("--N", type=int, help="particles across the fill height (default: the case's numerics.N)")
+        q.add_argument("--periods", type=float, help=f"length in forcing periods (default: {length})")
+        q.add_argument("--t-end", type=float, dest="t_end", help=f"length in seconds, instead of --periods (default: {length})")
         q.add_argument("--set", action="append", metavar="KEY=VALUE", help="override any case key, e.g. numerics.wall=no-slip")
 
     r = sub.add_parser("run", help="run a case")
     case_args(r, case_required=False)
     r.add_argument("--device", help="cpu | cuda | cuda:K (default: the GPU when there is one)")
     r.add_argument("--out", help="output HDF5 file (default CASE_N<N>.h5)")
-    r.add_argument("--overwrite", action="store_true")
+    r.add_argument("--overwrite", action="store_true", help="replace the output file if it exists")
     r.add_argument("--resume", metavar="RUN.h5", help="continue a run from its last checkpoint")
     r.add_argument("--quiet", action="store_true", help="no progress bar (batch jobs)")
     r.add_argument("--json", action="store_true", help="print the run summary as JSON")
@@ -151,16 +172,16 @@ def build_parser():
     r.set_defaults(func=cmd_run)
 
     a = sub.add_parser("analyze", help="dissipation rate, impacts, energy split of a run")
-    a.add_argument("run")
-    a.add_argument("--json", action="store_true")
+    a.add_argument("run", metavar="RUN.h5", help="run file (also one left by a killed run)")
+    a.add_argument("--json", action="store_true", help="print the results as JSON")
     a.add_argument("--t-split", help="time of the E_diss split (seconds, or e.g. 8T)")
     a.add_argument("--t-start", help="start of the regression window (seconds, or e.g. 1T)")
     a.set_defaults(func=cmd_analyze)
 
     b = sub.add_parser("ballistic", help="the 1D inelastic model for a case")
-    case_args(b)
+    case_args(b, length="4 periods")
     b.add_argument("--gravity", action="store_true", help="keep gravity (event-driven integration)")
-    b.add_argument("--json", action="store_true")
+    b.add_argument("--json", action="store_true", help="print the results as JSON")
     b.set_defaults(func=cmd_ballistic)
 
     for extra in ("replay", "plot", "study", "export"):
@@ -169,13 +190,20 @@ def build_parser():
             mod.register(sub)
         except ImportError:
             pass
+    c = sub.add_parser("cases", help="list the shipped cases (name and description)")
+    c.set_defaults(func=cmd_cases)
+    _formatter_everywhere(p)
     return p
 
 
 def main(argv=None):
     from warpsph.config import CaseError
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.cmd is None:  # `warpsph` alone: the help, with the usage's exit status
+        parser.print_help(sys.stderr)
+        return 2
     try:
         return args.func(args)
     except CaseError as e:

@@ -27,7 +27,7 @@ def cmd_replay(args):
 
 def register(subparsers):
     q = subparsers.add_parser("replay", help="convert a run file to a rerun recording (.rrd) or show it in rerun")
-    q.add_argument("run", metavar="RUN.h5")
+    q.add_argument("run", metavar="RUN.h5", help="run file (also one left by a killed run)")
     q.add_argument("--out", metavar="FILE.rrd", help="recording file (default RUN.rrd unless --spawn)")
     q.add_argument("--spawn", action="store_true", help="open a rerun viewer")
     q.add_argument("--field", default="muT_mu", choices=FIELD_CHOICES, help="particle colour field")

@@ -14,7 +14,7 @@ def _log(quiet):
 
 
 def cmd_study_run(args):
-    from warpsph.cli import _resolve_case
+    from warpsph.config import resolve_case
     from warpsph.config import parse_overrides
     from warpsph.study import (StudyError, canonical_command, format_markdown, plan_study, run_study,
                                validate_request)
@@ -28,7 +28,7 @@ def cmd_study_run(args):
     if args.device is not None and args.device not in ("auto", "cpu", "cuda") and \
             not (args.device.startswith("cuda:") and args.device[5:].isdigit()):
         raise StudyError(f"--device {args.device!r}: allowed: auto, cpu, cuda, cuda:K")
-    case_path = _resolve_case(args.case)
+    case_path = resolve_case(args.case)
     ov = parse_overrides(args.set or [])
     if Ns is None:
         from warpsph.config import load_case
@@ -131,13 +131,14 @@ def register(subparsers):
     common(c, many_N=True)
 
     a = ssub.add_parser("aggregate", help="recompute study_results.json/.md from the member files")
-    a.add_argument("dir", metavar="DIR")
-    a.add_argument("--grid-points", type=int, dest="grid_points")
-    a.add_argument("--json", action="store_true")
+    a.add_argument("dir", metavar="DIR", help="study directory (its manifest and member files)")
+    a.add_argument("--grid-points", type=int, dest="grid_points",
+                   help="points of the common time grid of the ensemble average (default 20000)")
+    a.add_argument("--json", action="store_true", help="print study_results.json")
     a.set_defaults(func=cmd_study_aggregate)
 
     p = ssub.add_parser("plot", help="study figures (PNG)")
-    p.add_argument("dir", metavar="DIR")
+    p.add_argument("dir", metavar="DIR", help="study directory (with study_results.json)")
     p.add_argument("--figure", default="all",
                    help="ensemble | detrended | curves_vs_N | rate_vs_N | all (default: all)")
     p.add_argument("--out", help="PNG file (default DIR/study_<figure>.png)")

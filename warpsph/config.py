@@ -57,6 +57,8 @@ __all__ = [
     "Output",
     "Run",
     "load_case",
+    "list_cases",
+    "resolve_case",
     "case_from_dict",
     "default_dict",
     "parse_override",
@@ -1248,13 +1250,47 @@ def drop_added_defaults(case_dict: Mapping[str, Any], reference: Mapping[str, An
     return out
 
 
+# The shipped cases: the top-level cases/ folder of a source checkout, or warpsph/cases once installed.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+CASE_DIRS = (os.path.join(_HERE, "..", "cases"), os.path.join(_HERE, "cases"))
+
+
+def _shipped_dir():
+    return next((d for d in CASE_DIRS if os.path.isdir(d) and any(n.endswith(".toml") for n in os.listdir(d))), None)
+
+
+def resolve_case(name_or_path: str | os.PathLike) -> str:
+    """A case file's path: an existing path as given, else the shipped case of that name (``heave_tank``)."""
+    path = os.fspath(name_or_path)
+    if os.path.exists(path):
+        return path
+    d = _shipped_dir()
+    cand = d and os.path.join(d, path if path.endswith(".toml") else path + ".toml")
+    if cand and os.path.basename(path) == path and os.path.isfile(cand):
+        return os.path.normpath(cand)
+    raise CaseError(f"case {path!r}: no such file, nor a shipped case of that name (warpsph cases lists them)",
+                    "file", path, "a TOML case file or the name of a shipped case")
+
+
+def list_cases() -> dict:
+    """The shipped cases, ``{name: description}`` in name order (the description is the file's case.description)."""
+    d = _shipped_dir()
+    out = {}
+    for n in sorted(os.listdir(d)) if d else []:
+        if n.endswith(".toml"):
+            with open(os.path.join(d, n), "rb") as fh:
+                out[n[:-5]] = tomllib.load(fh).get("case", {}).get("description", "")
+    return out
+
+
 def load_case(path: str | os.PathLike, overrides: Optional[Mapping[str, Any]] = None) -> Case:
-    """Read a TOML case file, apply dotted overrides and validate.
+    """Read a TOML case file (a path, or the name of a shipped case: ``load_case("heave_tank")``), apply dotted
+    overrides (``{"numerics.N": 50}``) and validate.
 
     Relative paths inside the file (motion.table) are relative to the file's
     directory; case.name defaults to the file stem.
     """
-    path = os.fspath(path)
+    path = resolve_case(path)
     try:
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
