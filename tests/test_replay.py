@@ -152,3 +152,51 @@ def test_impacts_logged(tmp_path):
     times = sorted(r["time"] * 1e-9 for r in texts)
     np.testing.assert_allclose(times, [0.5, 1.5, 2.5, 3.5], atol=0.02)
     assert len([r for r in rec["/series/impacts"]["rows"] if "Scalars:scalars" in r]) == 4
+
+
+def _luminance(rgba):
+    """Relative luminance (0 black .. 1 white) of a packed 0xRRGGBBAA colour."""
+    r, g, b = ((int(rgba) >> s) & 0xFF for s in (24, 16, 8))
+    return (0.2126 * r + 0.7152 * g + 0.0722 * b) / 255.0
+
+
+def test_every_field_and_its_colour_scale_readable_on_dark(tmp_path):
+    """One entity per snapshot field, a colour bar per field, light colours for the lines drawn on the dark theme."""
+    from warpsph.replay import FIELDS, RerunLogger, field_path
+
+    rng = np.random.default_rng(1)
+    n = 50
+    snap = {"t": 0.01, "step": 7, "x": rng.random((n, 2), dtype=np.float32) * 0.05,
+            "u": rng.normal(size=(n, 2)).astype(np.float32), "p": rng.random(n, dtype=np.float32) * 1e3,
+            "muT_mu": rng.random(n, dtype=np.float32) * 10, "vorticity": rng.normal(size=n).astype(np.float32),
+            "fs": rng.integers(0, 3, n).astype(np.int8)}
+    path = tmp_path / "fields.rrd"
+    log = RerunLogger(path=path, field="p", color_ranges={"muT_mu": (0.0, 10.0)})
+    log._start(L=0.1, D=0.06, T=0.1, dE=1.0, rho0=1000.0, c0=20.0, g=9.81, U=1.0, A=0.1,
+               walls=np.zeros((4, 2)), dr=0.002)
+    log.log_frame(snap)
+    log.close()
+    rec = read_rrd(path)
+    assert field_path("p", "p") == "/tank/particles"
+    for f in FIELDS:
+        rows = [r for r in rec[field_path(f, "p")]["rows"] if "frame" in r]
+        want = np.linalg.norm(snap["u"], axis=1) if f == "speed" else snap[f]
+        np.testing.assert_allclose(np.asarray(rows[0]["field_value"], np.float64), want, rtol=1e-6)
+        bar = rec[f"/colorbar/{f}"]
+        assert bar["static"]
+        cols = np.asarray(bar["rows"][0]["Boxes2D:colors"], np.uint32)
+        centres = np.asarray(bar["rows"][0]["Boxes2D:centers"], np.float64)
+        lo, hi = log.ranges[f]
+        frac = (np.arange(cols.size) + 0.5) / cols.size
+        rgb = np.stack([(cols >> s) & 0xFF for s in (24, 16, 8)], 1)
+        np.testing.assert_array_equal(rgb, colormap(lo + (hi - lo) * frac, lo, hi))
+        assert np.all(np.diff(centres[:, 1]) < 0) and np.all(centres[:, 0] > 0.1)  # low at the bottom, right of the tank
+        assert _luminance(cols[0]) < _luminance(cols[-1])  # viridis: dark purple (low) to yellow (high)
+        labels = rec[f"/colorbar/{f}/labels"]["rows"][0]["Points2D:labels"]
+        assert labels[0].startswith(f"{lo:.3g}") and labels[-1].startswith(f"{hi:.3g}")
+    assert log.ranges["muT_mu"] == (0.0, 10.0)
+    outline = rec["/tank/outline"]["rows"][0]["LineStrips2D:colors"]
+    assert _luminance(outline[0]) > 0.6
+    for name in ("y_tank", "E_diss"):
+        col = [r for r in rec[f"/series/{name}"]["rows"] if "SeriesLines:colors" in r][0]["SeriesLines:colors"]
+        assert _luminance(col[0]) > 0.6, name

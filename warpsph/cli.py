@@ -168,7 +168,7 @@ def build_parser():
     r.add_argument("--max-steps", type=int, help="stop (with a checkpoint) after this many steps")
     r.add_argument("--rerun", nargs="?", const=True, default=False, metavar="FILE.rrd",
                    help="log to rerun: a viewer (no FILE) or a recording file")
-    r.add_argument("--rerun-field", default="muT_mu", help="particle colour field for rerun")
+    r.add_argument("--rerun-field", default="muT_mu", help="particle field shown first in rerun (every field is recorded)")
     r.set_defaults(func=cmd_run)
 
     a = sub.add_parser("analyze", help="dissipation rate, impacts, energy split of a run")

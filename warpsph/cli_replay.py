@@ -30,7 +30,8 @@ def register(subparsers):
     q.add_argument("run", metavar="RUN.h5", help="run file (also one left by a killed run)")
     q.add_argument("--out", metavar="FILE.rrd", help="recording file (default RUN.rrd unless --spawn)")
     q.add_argument("--spawn", action="store_true", help="open a rerun viewer")
-    q.add_argument("--field", default="muT_mu", choices=FIELD_CHOICES, help="particle colour field")
+    q.add_argument("--field", default="muT_mu", choices=FIELD_CHOICES,
+                   help="particle field shown first (every field is recorded, one tab each)")
     q.add_argument("--inertial", action="store_true", help="draw the tank in the inertial frame (offset by y_tank)")
     q.set_defaults(func=cmd_replay)
     return q

@@ -9,9 +9,11 @@ The raw (tank-frame, y-up) values stay in the HDF5 file; the logged field values
 
 Entity paths (fixed; tests rely on them):
   /tank/particles   Points2D (x, −y) coloured by the chosen field, + AnyValues ``field_value`` (raw values)
+  /tank/fields/<f>  the same for every other field of the snapshots (one entity, and one viewer tab, per field)
+  /colorbar/<f>     the colour scale of field f: Boxes2D bar right of the tank, labelled range (static)
   /tank/walls       Points2D of the dummy wall particles (static)
   /tank/outline     LineStrips2D rectangle [0, L] x [0, D] (static)
-  /tank/colorscale  TextDocument: field, units, colormap and range (static)
+  /tank/colorscale  TextDocument: fields, units, colormap and ranges (static)
   /tank             Transform3D translation (0, −y_tank) per frame, only with ``inertial=True``
   /series/y_tank, /series/E_diss, /series/E_V, /series/E_Vturb, /series/E_N   (energies / ΔE)
   /series/p_probe, /series/p_limit (ρ0 c0²/100), /series/impacts (impact markers, dE/ΔE)
@@ -114,12 +116,25 @@ def percentile_range(samples, field):
     return (lo, hi) if hi > lo else None
 
 
-def _blueprint(rrb, L, D, inertial=False, A=0.0):
+def field_path(field, chosen):
+    """The entity of a field's particles: the chosen field keeps /tank/particles, the others /tank/fields/<f>."""
+    return "/tank/particles" if field == chosen else f"/tank/fields/{field}"
+
+
+def _bar_geometry(L, D):
+    """x of the colour bar (left edge), its width and the padding around the tank, in metres."""
     pad = 0.05 * max(L, D)
+    return L + pad, 0.04 * max(L, D), pad
+
+
+def _blueprint(rrb, L, D, fields, inertial=False, A=0.0):
+    x_bar, w_bar, pad = _bar_geometry(L, D)
     yext = abs(A) if inertial else 0.0
-    bounds = rrb.VisualBounds2D(x_range=[-pad, L + pad], y_range=[-D - pad - yext, pad + yext])
-    particles = rrb.Spatial2DView(origin="/", contents=["/tank/**"], name="particles (y flipped: 2D view is y-down)",
-                                  visual_bounds=bounds)
+    bounds = rrb.VisualBounds2D(x_range=[-pad, x_bar + 6 * w_bar], y_range=[-D - 2 * pad - yext, pad + yext])
+    tank = ["/tank", "/tank/walls", "/tank/outline"]
+    views = [rrb.Spatial2DView(origin="/", name=f"{f} (y flipped: 2D view is y-down)", visual_bounds=bounds,
+                               contents=tank + [field_path(f, fields[0]), f"/colorbar/{f}/**"]) for f in fields]
+    particles = rrb.Tabs(*views, active_tab=0, name="particles")
     series = rrb.Vertical(
         rrb.TimeSeriesView(origin="/series", contents=["/series/y_tank"], name="tank elevation y_tank (m)"),
         rrb.TimeSeriesView(origin="/series", contents=[f"/series/{n}" for n in ENERGY_SERIES] + ["/series/impacts"],
@@ -133,8 +148,9 @@ def _blueprint(rrb, L, D, inertial=False, A=0.0):
 
 
 _SERIES_STYLE = {  # name: (label, rgb)
-    "y_tank": ("y_tank (m)", [40, 40, 40]),
-    "E_diss": ("E_diss/ΔE", [0, 0, 0]),
+    # light colours: the viewer's default theme is dark
+    "y_tank": ("y_tank (m)", [170, 200, 255]),
+    "E_diss": ("E_diss/ΔE", [240, 240, 240]),
     "E_V": ("E_V/ΔE", [31, 119, 180]),
     "E_Vturb": ("E_Vturb/ΔE", [255, 127, 14]),
     "E_N": ("E_N/ΔE", [44, 160, 44]),
@@ -151,7 +167,9 @@ class RerunLogger:
     """
 
     def __init__(self, path=None, field="muT_mu", spawn=False, recording_id=None, inertial=False,
-                 color_range=None, flush_every=10):
+                 color_range=None, flush_every=10, color_ranges=None):
+        """``field`` colours /tank/particles (the first tab); every other field of FIELDS goes to its own entity.
+        ``color_range`` fixes the chosen field's range, ``color_ranges`` ({field: (lo, hi)}) any field's."""
         if field not in FIELDS:
             raise ValueError(f"unknown rerun field {field!r}; choose one of {', '.join(FIELDS)}")
         self.rr, self.rrb = _import_rerun()  # fail early, before the run starts, with a clear message
@@ -160,7 +178,10 @@ class RerunLogger:
         self.spawn = bool(spawn) or self.path is None
         self.recording_id = recording_id
         self.inertial = bool(inertial)
-        self.color_range = color_range
+        self.color_ranges = dict(color_ranges or {})
+        if color_range is not None:
+            self.color_ranges[field] = color_range
+        self.fields = [field] + [f for f in FIELDS if f != field]
         self.flush_every = flush_every
         self.rec = None
         self.n_frames = 0
@@ -188,30 +209,52 @@ class RerunLogger:
         self.dE = float(dE) if dE and dE > 0 else 1.0
         self.p_limit = rho0 * c0 * c0 / 100.0
         self.radius = 0.5 * dr
-        lo, hi = self.color_range or default_range(self.field, rho0, c0, g, D, U)
-        self.lo, self.hi = float(lo), float(hi)
+        self.ranges = {f: tuple(float(x) for x in (self.color_ranges.get(f) or default_range(f, rho0, c0, g, D, U)))
+                       for f in self.fields}
+        self.lo, self.hi = self.ranges[self.field]
         self.rec = rec = rr.RecordingStream("warpsph", recording_id=self.recording_id)
-        bp = _blueprint(rrb, L, D, self.inertial, A)
+        bp = _blueprint(rrb, L, D, self.fields, self.inertial, A)
         if self.path is not None:
             rec.save(self.path, default_blueprint=bp)
         else:
             rec.spawn(default_blueprint=bp)
-        label, units = FIELDS[self.field]
+        scales = "\n".join(f"* `{f}` ({FIELDS[f][0]}) [{FIELDS[f][1]}]: range [{lo:.6g}, {hi:.6g}], entity "
+                            f"`{field_path(f, self.field)}`" for f, (lo, hi) in self.ranges.items())
         rec.log("/tank/colorscale", rr.TextDocument(
-            f"# {name}: particles coloured by {label}\n\nfield `{self.field}` [{units}], colormap viridis, "
-            f"range [{self.lo:.6g}, {self.hi:.6g}] {units} (clipped)\n\n2D view is y-down: positions are logged as "
+            f"# {name}: particles coloured by {FIELDS[self.field][0]}\n\nOne tab per field, colormap viridis, values"
+            f" outside the range clipped:\n\n{scales}\n\n2D view is y-down: positions are logged as "
             f"(x, −y)." + ("\n\nInertial frame: /tank is translated by the tank elevation y_tank." if self.inertial
                            else "\n\nTank frame.") + f"\n\nΔE = {dE:.6g} J/m, T = {T or 0:.6g} s",
             media_type="text/markdown"), static=True)
+        for f in self.fields:
+            self._log_colorbar(f, L, D)
         walls = np.asarray(walls, dtype=np.float32)
         rec.log("/tank/walls", rr.Points2D(np.stack([walls[:, 0], -walls[:, 1]], 1), colors=[150, 150, 150],
                                            radii=self.radius), static=True)
         rec.log("/tank/outline", rr.LineStrips2D([[[0.0, 0.0], [L, 0.0], [L, -D], [0.0, -D], [0.0, 0.0]]],
-                                                 colors=[[0, 0, 0]], radii=0.1 * dr), static=True)
+                                                 colors=[[220, 220, 220]], radii=0.1 * dr), static=True)
         for n, (lab, col) in _SERIES_STYLE.items():
             rec.log(f"/series/{n}", rr.SeriesLines(colors=col, names=lab, widths=1.5), static=True)
         rec.log("/series/impacts", rr.SeriesPoints(colors=[220, 0, 0], names="impact dE/ΔE", markers="diamond",
                                                    marker_sizes=6.0), static=True)
+
+    def _log_colorbar(self, field, L, D, n=32):
+        """A vertical viridis bar right of the tank, low values at the bottom, labelled at both ends and the middle."""
+        rr, rec = self.rr, self.rec
+        lo, hi = self.ranges[field]
+        x0, w, _ = _bar_geometry(L, D)
+        frac = (np.arange(n) + 0.5) / n
+        rec.log(f"/colorbar/{field}", rr.Boxes2D(centers=np.stack([np.full(n, x0 + w / 2), -D * frac], 1),
+                                                 half_sizes=[[w / 2, D / (2 * n)]] * n,
+                                                 colors=colormap(lo + (hi - lo) * frac, lo, hi)), static=True)
+        units = FIELDS[field][1]
+        ticks = np.array([0.0, 0.5, 1.0])
+        rec.log(f"/colorbar/{field}/labels", rr.Points2D(
+            np.stack([np.full(3, x0 + 1.5 * w), -D * ticks], 1), radii=1e-9, colors=[[230, 230, 230]],
+            labels=[f"{lo + (hi - lo) * k:.3g} {units}" for k in ticks], show_labels=True), static=True)
+        rec.log(f"/colorbar/{field}/title", rr.Points2D([[x0, -D - 0.05 * max(L, D)]], radii=1e-9,
+                                                        colors=[[230, 230, 230]], labels=[FIELDS[field][0]],
+                                                        show_labels=True), static=True)
 
     def _times(self, t, step=None, frame=None):
         rec = self.rec
@@ -230,12 +273,14 @@ class RerunLogger:
         self._times(t, snap.get("step"), self.n_frames)
         x = np.asarray(snap["x"], dtype=np.float32)
         pos = np.stack([x[:, 0], -x[:, 1]], 1)
-        v = field_values(snap, self.field)
-        if v is None:
-            rec.log("/tank/particles", rr.Points2D(pos, colors=[30, 100, 200], radii=self.radius))
-        else:
-            rec.log("/tank/particles", rr.Points2D(pos, colors=colormap(v, self.lo, self.hi), radii=self.radius),
-                    rr.AnyValues(field_value=v))
+        for f in self.fields:
+            v = field_values(snap, f)
+            if v is None and f == self.field:
+                rec.log("/tank/particles", rr.Points2D(pos, colors=[30, 100, 200], radii=self.radius))
+            elif v is not None:
+                lo, hi = self.ranges[f]
+                rec.log(field_path(f, self.field), rr.Points2D(pos, colors=colormap(v, lo, hi), radii=self.radius),
+                        rr.AnyValues(field_value=v))
         if self.inertial:
             if y_tank is None:
                 y_tank = self._y_at(t, last_row)
@@ -310,6 +355,19 @@ class RerunLogger:
             self.rec = None
 
 
+def _file_ranges(fr, nfr):
+    """Each field's colour range from the percentiles of (up to 20) sampled frames; fields absent are left out."""
+    ks = np.unique(np.linspace(0, nfr - 1, min(nfr, 20)).astype(int)) if nfr else []
+    out = {}
+    for f in FIELDS:
+        need = "u" if f == "speed" else f
+        if len(ks) and need in fr:
+            r = percentile_range([field_values({need: fr[need][i]}, f) for i in ks], f)
+            if r is not None:
+                out[f] = r
+    return out
+
+
 def replay_file(h5_path, out=None, spawn=False, field="muT_mu", inertial=False, recording_id=None):
     """Convert a run file (finished or partially written by a killed run) into a rerun recording.
 
@@ -333,18 +391,13 @@ def replay_file(h5_path, out=None, spawn=False, field="muT_mu", inertial=False, 
         sd = {k: s[k] for k in s} if s is not None else {}
         nser = min([d.shape[0] for d in sd.values()], default=0)
         ser = {k: d[:nser] for k, d in sd.items()}
-        need = ("x", "u") if field == "speed" else ("x", field)
-        # colour range from the percentiles of (up to 20) sampled frames
-        rng = None
-        if nfr and all(k in fr for k in need):
-            ks = np.unique(np.linspace(0, nfr - 1, min(nfr, 20)).astype(int))
-            rng = percentile_range([field_values({k: fr[k][i] for k in need if k != "x"}, field) for i in ks], field)
+        rngs = _file_ranges(fr, nfr)
         T = float(a.get("T", 0.0) or 0.0)
         rho0, c0, g_, D, L = (float(a.get(k, d)) for k, d in
                               (("rho0", 1000.0), ("c0", 1.0), ("g", 9.81), ("D", 1.0), ("L", 1.0)))
         U = float(a["omega"] * a["A"]) if "omega" in a and "A" in a else None
         log = RerunLogger(path=out, field=field, spawn=spawn, recording_id=recording_id, inertial=inertial,
-                          color_range=rng)
+                          color_ranges=rngs)
         walls = f["boundary/x"][:] if "boundary/x" in f else np.zeros((0, 2), np.float32)
         if out is not None and spawn:
             log.spawn = False
