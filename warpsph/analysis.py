@@ -818,6 +818,37 @@ def _safe_div(a, b):
         return float("nan")
 
 
+def snapshot_statistics(path, speed_limit: float, pressure_limit: float) -> Optional[Dict[str, Any]]:
+    """Statistics over particle-time from the snapshots, frame by frame (N = 800 files do not fit in memory at
+    once): the share of particle samples faster than c0/10 or with |p| above ρ0 c0²/100 (eq. 4 as a fraction,
+    not only its maxima), and the percentiles 50 / 99 / max of μ_T/μ pooled over every snapshot, with the largest
+    per-snapshot 99th percentile (the paper: μ_T/μ "up to 25" at N = 200). None without snapshots."""
+    with _open_h5(path) as f:
+        if "frames" not in f or "u" not in f["frames"] or f["frames"]["u"].shape[0] == 0:
+            return None
+        fr = f["frames"]
+        n = fr["u"].shape[0]
+        fast = high = total = 0
+        mut = []
+        for k in range(n):
+            speed = np.linalg.norm(np.asarray(fr["u"][k], np.float64), axis=1)
+            fast += int(np.count_nonzero(speed > speed_limit))
+            total += speed.size
+            if "p" in fr:
+                high += int(np.count_nonzero(np.abs(np.asarray(fr["p"][k])) > pressure_limit))
+            if "muT_mu" in fr:
+                mut.append(np.asarray(fr["muT_mu"][k], np.float32))
+    out = {"snapshots": n, "speed_above_limit_fraction": fast / total if total else float("nan"),
+           "pressure_above_limit_fraction": high / total if total else float("nan")}
+    if mut:
+        allm = np.concatenate(mut)
+        out["muT_mu_p50"], out["muT_mu_p99"], out["muT_mu_max"] = (float(np.percentile(allm, 50)),
+                                                                  float(np.percentile(allm, 99)),
+                                                                  float(allm.max()))
+        out["muT_mu_p99_max_over_snapshots"] = float(max(np.percentile(m, 99) for m in mut))
+    return out
+
+
 def split_components(S) -> Optional[Dict[str, np.ndarray]]:
     """The parts of E_diss as the paper defines them: E_V, E_Vturb, E_N = E_δ + E_shift (+ les-sph's E_AV), and the
     walls' E_B on its own (the paper's walls do no work; ours are a discrete residual). Files written before E_N
@@ -1049,6 +1080,10 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
         notes.append("series p_max/p_min missing")
     if "u_max" in S and pk:
         wc["ok"] = bool(wc["u_max"] <= u_lim and wc["p_abs_max"] <= p_lim)
+    snap = snapshot_statistics(path, u_lim, p_lim)
+    if snap is not None:
+        wc["speed_above_limit_fraction"] = snap["speed_above_limit_fraction"]
+        wc["pressure_above_limit_fraction"] = snap["pressure_above_limit_fraction"]
 
     probe = None
     if "p_probe" in S and S["p_probe"].size:
@@ -1137,6 +1172,7 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
         "closure": closure,
         "dt_bounds": dtb,
         "turbulence": turb,
+        "eddy_viscosity": ({k: v for k, v in snap.items() if k.startswith("muT_mu")} if snap else None),
         "reference": PAPER_REFERENCE,
         "notes": notes,
     }
@@ -1291,6 +1327,9 @@ def format_report(res: Mapping[str, Any]) -> str:
     kv("p_max / p_min", f"{_fmt(wc.get('p_max'), '.5g')} / {_fmt(wc.get('p_min'), '.5g')}", "Pa")
     if "ok" in wc:
         kv("within limits", _fmt(wc.get("ok")))
+    if "speed_above_limit_fraction" in wc:
+        kv("particle-time above c0/10", f"{100 * wc['speed_above_limit_fraction']:.3g} %", "",
+           f"above the pressure limit {100 * wc['pressure_above_limit_fraction']:.3g} % (snapshots)")
     pr = res.get("probe")
     if pr:
         kv("probe pressure max", _fmt(pr.get("p_max"), ".5g"), "Pa",
@@ -1333,6 +1372,11 @@ def format_report(res: Mapping[str, Any]) -> str:
         lines.append(f"  note: {tb.get('note')}")
     else:
         lines.append("  skipped (see notes)")
+    ev = res.get("eddy_viscosity")
+    if ev and "muT_mu_p50" in ev:
+        kv("μ_T/μ over particle-time", f"{_fmt(ev['muT_mu_p50'], '.3g')} / {_fmt(ev['muT_mu_p99'], '.3g')} / "
+           f"{_fmt(ev['muT_mu_max'], '.3g')}", "", "50 % / 99 % / max of the snapshots; paper: up to 25 at N = 200")
+        kv("largest 99 % of one snapshot", _fmt(ev["muT_mu_p99_max_over_snapshots"], ".3g"))
 
     notes = res.get("notes") or []
     if notes:
