@@ -131,8 +131,8 @@ def test_components_shares_and_longtime_rate(run_file, tmp_path):
 
     info = P.plot_components([run_file], str(tmp_path / "c.png"))
     s = info["shares"]
-    assert s["E_V"] + s["E_Vturb"] + s["E_N"] == pytest.approx(1.0, abs=1e-6)
-    assert s["E_delta"] + s["E_shift"] + s["E_B"] == pytest.approx(s["E_N"], abs=1e-6)
+    assert s["E_V"] + s["E_Vturb"] + s["E_N"] + s["E_B"] == pytest.approx(1.0, abs=1e-6)
+    assert s["E_delta"] + s["E_shift"] + s.get("E_AV", 0.0) == pytest.approx(s["E_N"], abs=1e-6)
     info = P.plot_longtime([run_file], str(tmp_path / "l.png"))
     ref = analyze_file(run_file)["regression_full"]
     assert info["slope_over_dP"] == pytest.approx(ref["rate_over_dP"], rel=1e-9)

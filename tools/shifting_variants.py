@@ -24,12 +24,14 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 VARIANTS = {  # name: --set overrides of the shipped heave case
     "flagged_transport": [],  # the free-surface flags and the transport continuity
+    "flagged_transport_operator": ['numerics.delta_bound="operator"'],  # the same with the δ-operator bound
     "truncated_pair": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="pair"',
                        "numerics.shifting_wall_clip=0"],
     "truncated_transport": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="transport"'],
     "truncated_transport_clip0": ['numerics.shifting_surface="truncated"', "numerics.shifting_wall_clip=0"],
     "transport_cap_1_8": ["numerics.shifting_cap=0.125"],
     "shifting_off": ["numerics.shifting=false"],
+    "c_delta_6": ["numerics.C_delta=6"],  # the value printed in (34) (docs/c_delta.md)
 }
 
 
@@ -57,7 +59,8 @@ def run(args):
         if st is None:
             cmd = [sys.executable, "-m", "warpsph", "run", "heave_tank", "--N", str(args.N), "--periods",
                    str(args.periods), "--out", out, "--quiet", "--device", args.device,
-                   "--set", f"output.snapshot_every={args.snapshot_every}"]
+                   "--set", f"output.snapshot_every={args.snapshot_every}",
+                   "--set", f"output.series_every={args.series_every}"]
             for s in VARIANTS[name]:
                 cmd += ["--set", s]
         else:
@@ -143,6 +146,8 @@ def main(argv=None):
     r.add_argument("--only", default="", help="comma-separated variant names (default: all)")
     r.add_argument("--jobs", type=int, default=len(VARIANTS), help="runs at once")
     r.add_argument("--snapshot-every", type=float, default=0.25, help="periods between snapshots (kernel fill)")
+    r.add_argument("--series-every", type=int, default=1, help="steps between series rows (the works are "
+                   "integrated on the device at every step whatever this is)")
     t = sub.add_parser("table", help="print the table from the run files")
     t.add_argument("dir")
     a = p.parse_args(argv)

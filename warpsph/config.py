@@ -399,7 +399,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "cfl_v": _Key(_POS, 0.125),
         "cfl_a": _Key(_POS, 0.5),
         "cfl_delta": _Key(_POS, 0.125),
-        "delta_bound": _Key(_Enum("operator", "nu_max", "off"), "operator"),  # docs/time_step.md
+        "delta_bound": _Key(_Enum("nu_max", "operator", "off"), "nu_max"),  # docs/time_step.md
         "cfl_delta_operator": _Key(_Num(gt=0.0, le=1.0), 0.5),  # docs/time_step.md
         "wall": _Key(_Enum("free-slip", "no-slip"), "free-slip"),
         "boundary_layers": _Key(_Num(integer=True, ge=4), 4),

@@ -528,9 +528,14 @@ def plot_energies(runs, out, tmin=None, tmax=None, title=None, dpi=None):
 
 
 def plot_components(runs, out, parts=True, tmin=None, tmax=None, title=None, dpi=None):
-    """Fig. 13: E_diss and its components E_V (laminar), E_Vturb (turbulent), E_N (numerical) /ΔE, with the
-    share of each at the last time in the legend; ``parts`` adds the parts of E_N (E_delta, E_shift, E_B)."""
+    """Fig. 13: E_diss and its components E_V (laminar), E_Vturb (turbulent), E_N = E_delta + E_shift (+ E_AV)
+    (numerical, the paper's P_N) and the walls' E_B /ΔE, with the share of each at the last time in the legend;
+    ``parts`` adds the parts of E_N (E_delta, E_shift, E_AV). Files written when E_N held E_B get E_N rebuilt
+    from its parts (``analysis.split_components``)."""
+    from warpsph.analysis import split_components
+
     r = _as_runs(runs)[0]
+    comps = split_components(r.series) or {}
     x, xl = r.time()
     m = _window(r, x, tmin, tmax)
     fig = _new_figure((7.0, 4.2))
@@ -542,7 +547,7 @@ def plot_components(runs, out, parts=True, tmin=None, tmax=None, title=None, dpi
     shares = {}
 
     def line(name, style, color, lw, label):
-        y = r.get(name, "components")
+        y = comps[name] if name in comps else r.get(name, "components")
         share = float(y[last]) / tot if tot != 0 else float("nan")
         shares[name] = share
         txt = f"{label} ({100 * share:.0f} %)" if math.isfinite(share) else label
@@ -552,8 +557,10 @@ def plot_components(runs, out, parts=True, tmin=None, tmax=None, title=None, dpi
     line("E_Vturb", "-", "tab:red", 1.4, "E_Vturb (turbulent)")
     line("E_N", "-", "tab:blue", 1.4, "E_N (numerical)")
     line("E_V", "-", "tab:green", 1.4, "E_V (laminar)")
+    if "E_B" in comps:
+        line("E_B", "-", "tab:olive", 1.2, "E_B (walls)")
     if parts:
-        for name, col in (("E_delta", "tab:cyan"), ("E_shift", "tab:purple"), ("E_B", "tab:olive")):
+        for name, col in (("E_delta", "tab:cyan"), ("E_shift", "tab:purple"), ("E_AV", "tab:brown")):
             if name in r.series:
                 line(name, "--", col, 0.9, name)
     ax.set_xlabel(xl)
@@ -873,7 +880,7 @@ FIGURES: Dict[str, Figure] = {
     "pdiss": Figure(plot_pdiss, "dissipation power P_diss/ΔP (box-averaged, --smooth periods) with |y_tank|/A",
                     "Fig. 9", False),
     "energies": Figure(plot_energies, "tank-frame energies E_K, E_P − E_P(0), E_C over ΔE", "Fig. 10", False),
-    "components": Figure(plot_components, "E_diss and its components E_V, E_Vturb, E_N (+ E_delta, E_shift, E_B)",
+    "components": Figure(plot_components, "E_diss and its components E_V, E_Vturb, E_N, E_B (+ E_delta, E_shift, E_AV)",
                          "Fig. 13", False),
     "longtime": Figure(plot_longtime, "E_diss with its regression line (rate P̄/ΔP, 1 − R²) and the detrended "
                        "curve E_diss − P̄ t", "Fig. 14, 15", False),
