@@ -93,3 +93,22 @@ def test_disorder_under_tension_is_what_is_left(device, heave_case):
         out[name] = float(f["sums"][:, rhs.SUM_PS].sum())
     assert out["truncated+pair"] == pytest.approx(out["truncated+transport"], rel=0.02)
     assert 0 < out["truncated+pair"] < 0.5 * out["flagged+transport"]
+
+
+@pytest.mark.slow
+def test_shifting_takes_energy_out_through_the_first_period(heave_case):
+    """The heave at N = 16 over one period (the tension phase, the jets, the first impacts) with the truncated-support
+    treatment, the pair sums of (33) and no wall clip: the shifting's cumulative work E_shift is ≤ 0 at every series
+    row (tolerance 5e-5 ΔE, the closure's scale here). Measured (CPU, 2026-12-18): largest row < 5e-5 ΔE, −0.0056 ΔE
+    at 1 T; the shipped treatment (free-surface flags, transport continuity) reaches +0.64 ΔE at 1 T
+    (`python tools/shift_work.py 16 1`, docs/shifting.md)."""
+    from test_physics import _run
+
+    case = heave_case(**{"numerics.N": 16, "run.periods": 1.0, "numerics.shifting_surface": "truncated",
+                         "numerics.ale_terms": "pair", "numerics.shifting_wall_clip": 0.0})
+    m, st, sol, s = _run(case, "cpu", case.run_end_time, batch=200)
+    dE = case.dE
+    assert s["t"][-1] == pytest.approx(case.run_end_time)
+    assert s["E_diss"][-1] < -1.0 * dE  # the impacts happened
+    assert s["E_shift"].max() <= 5e-5 * dE
+    assert np.abs(s["eps"]).max() < 1e-3 * dE
