@@ -64,6 +64,7 @@ SERIES_META = {
     "a_max": ("m/s^2", "max tank-frame particle acceleration"),
     "muT_mu_max": ("1", "max μ_T/μ"),
     "nu_delta_max": ("m^2/s", "max ν^δ"),
+    "kappa_delta_max": ("1/s", "max κ_i, the row sum of the density-diffusion operator (Δt_δ, docs/time_step.md)"),
     "pen_max": ("1", "largest distance of a fluid particle beyond a wall line, in Δr (negative: all inside)"),
 }
 
@@ -76,8 +77,8 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
     out = {k: np.asarray(r[k], np.float64) for k in ("t", "step", "dt", "dt_bound", "y_tank", "v_tank", "a_tank",
                                                      "E_K", "E_P", "E_C", "R_FF", "R_FF_abs", "F_y_wall",
                                                      "u_max", "p_max", "p_probe", "a_max", "muT_mu_max",
-                                                     "nu_delta_max", "pen_max", "P_V", "P_Vturb", "P_delta", "P_shift",
-                                                     "P_B", "P_contact", "P_AV")}
+                                                     "nu_delta_max", "kappa_delta_max", "pen_max", "P_V",
+                                                     "P_Vturb", "P_delta", "P_shift", "P_B", "P_contact", "P_AV")}
     M = r["mass"]
     out["p_min"] = -r["neg_p_max"]
     out["E_V"] = r["W_V"]
