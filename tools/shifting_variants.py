@@ -4,8 +4,9 @@
     python tools/shifting_variants.py table DIR [--md]
 
 `run` starts one `warpsph run heave_tank` per variant (the shipped case, unperturbed lattice, seed 0; all at once
-unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose file is incomplete is resumed from its checkpoint,
-a complete one is skipped, so the command can be repeated across device calls. `table` prints one row per variant
+unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose file is incomplete is resumed from its checkpoint
+towards --periods (so a complete run of fewer periods is extended), so the command can be repeated across device
+calls. `table` prints one row per variant
 from the files: the works E_shift, E_δ, E_B, E_V, E_Vturb and E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end,
 the largest per-period increment of E_shift (≤ 0: the shifting takes energy out in every period), the rate P̄/ΔP
 and R² of the regression over the whole run, the split of E_diss, the kernel fill of the snapshots (min / mean over
@@ -28,7 +29,6 @@ VARIANTS = {  # name: --set overrides of the shipped heave case
     "truncated_pair": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="pair"',
                        "numerics.shifting_wall_clip=0"],
     "truncated_transport": ['numerics.shifting_surface="truncated"', 'numerics.ale_terms="transport"'],
-    "truncated_transport_clip0": ['numerics.shifting_surface="truncated"', "numerics.shifting_wall_clip=0"],
     "transport_cap_1_8": ["numerics.shifting_cap=0.125"],
     "shifting_off": ["numerics.shifting=false"],
     "c_delta_6": ["numerics.C_delta=6"],  # the value printed in (34) (docs/c_delta.md)
@@ -46,6 +46,13 @@ def _status(path):
         return "unreadable"
 
 
+def _periods(path):
+    """Periods a run file has reached."""
+    from warpsph.io_hdf5 import open_run
+    with open_run(path) as f:
+        return float(f["series/t"][-1]) / float(f.attrs["T"])
+
+
 def run(args):
     os.makedirs(args.out, exist_ok=True)
     names = args.only.split(",") if args.only else list(VARIANTS)
@@ -53,7 +60,7 @@ def run(args):
     for name in names:
         out = os.path.join(args.out, name + ".h5")
         st = _status(out)
-        if st == "complete":
+        if st == "complete" and _periods(out) >= args.periods * (1 - 1e-9):
             print(f"{name}: complete, skipped", flush=True)
             continue
         if st is None:
@@ -64,7 +71,7 @@ def run(args):
             for s in VARIANTS[name]:
                 cmd += ["--set", s]
         else:
-            cmd = [sys.executable, "-m", "warpsph", "run", "--resume", out, "--quiet"]
+            cmd = [sys.executable, "-m", "warpsph", "run", "--resume", out, "--quiet", "--periods", str(args.periods)]
         while sum(p.poll() is None for _, p in procs) >= args.jobs:
             time.sleep(2)
         log = open(os.path.join(args.out, name + ".log"), "a")
