@@ -15,6 +15,7 @@ time of `analysis.kernel_fill`), the largest speed and penetration, the closure 
 """
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -54,6 +55,7 @@ def _periods(path):
 
 
 def run(args):
+    t0 = time.time()
     os.makedirs(args.out, exist_ok=True)
     names = args.only.split(",") if args.only else list(VARIANTS)
     procs = []
@@ -77,6 +79,13 @@ def run(args):
         log = open(os.path.join(args.out, name + ".log"), "a")
         procs.append((name, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)))
         print(f"{name}: started ({'resume' if st else 'new'})", flush=True)
+    while any(p.poll() is None for _, p in procs):
+        if args.wall and time.time() - t0 > args.wall:
+            for _, p in procs:  # stopped runs write a checkpoint and resume at the next call
+                if p.poll() is None:
+                    p.send_signal(signal.SIGINT)
+            break
+        time.sleep(2)
     for name, p in procs:
         print(f"{name}: exit {p.wait()}", flush=True)
 
@@ -152,6 +161,8 @@ def main(argv=None):
     r.add_argument("--device", default="auto")
     r.add_argument("--only", default="", help="comma-separated variant names (default: all)")
     r.add_argument("--jobs", type=int, default=len(VARIANTS), help="runs at once")
+    r.add_argument("--wall", type=float, default=0.0, help="seconds after which the runs are stopped with SIGINT "
+                   "(they checkpoint; the next call resumes them); 0: no limit")
     r.add_argument("--snapshot-every", type=float, default=0.25, help="periods between snapshots (kernel fill)")
     r.add_argument("--series-every", type=int, default=1, help="steps between series rows (the works are "
                    "integrated on the device at every step whatever this is)")
