@@ -10,7 +10,7 @@
     own motion u + δu for ρ_i V_i = m_i to keep describing the area they cover. Without it ("none") the shifting
     creates fluid volume wherever div δu > 0 (unflagged surfaces, voids) and over a few periods of the heave the
     fluid becomes a "particle gas" filling the tank; the printed pair form drifts the other way (the particles
-    crowd at ρ ≈ ρ0) and the runs fail (docs/walls.md, session 4).
+    crowd at ρ ≈ ρ0) and the runs fail (docs/continuity.md).
     D_i     = Σ_j δ_ij ψ_ji·∇_i W_ij V_j,  over fluid neighbours only (no diffusive flux through the wall, spec §3.1)
     ψ_ji    = 2[(ρ_j − ρ_i) − ½(⟨∇ρ⟩_i^L + ⟨∇ρ⟩_j^L)·r_ji] r_ji/|r_ji|²,   δ_ij = 2ν_i^δ ν_j^δ/(ν_i^δ + ν_j^δ)
 les-sph (Monaghan 1994, spec §8):  dρ_i/dt = Σ_j m_j u_ij·∇_i W_ij  (m_w = ρ_w V_w), the form that pairs with the

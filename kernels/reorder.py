@@ -1,4 +1,4 @@
-"""Particle reordering by cell (issue 7): fluid particles that are close in space become close in memory.
+"""Particle reordering by cell (docs/performance.md): fluid particles that are close in space become close in memory.
 
 The neighbour loops gather x, u, ρ, p, V of every neighbour; after a few periods of sloshing the initial
 lattice order is scrambled and those loads scatter over the whole arrays. Sorting the fluid particles by a

@@ -187,13 +187,13 @@ def rhs_gather(
         if not fluid and prm.wall_tension == 0 and ten < 0.0:
             # walls that never pull: a fluid–dummy pair in tension drops out whole, its force and the compression
             # it causes, so the wall does no work on the fluid it lets go. Clamping the force alone kept the
-            # compression term, whose power V_i V_j p_i u_i·∇W fed the detaching fluid (docs/walls.md, session 5)
+            # compression term, whose power V_i V_j p_i u_i·∇W fed the detaching fluid (docs/walls.md)
             c = 0.0
             mp = wp.vec2(0.0, 0.0)
         if not les:
             if ale_t:
                 # transport: ρ_i follows particles that move with u + δu (masses are fixed, so ρ_i V_i = m_i
-                # must keep describing the area they cover; docs/walls.md, session 4)
+                # must keep describing the area they cover; docs/continuity.md)
                 a.cds += continuity_velocity(rhoi, dsj - dsi, G, vj)
             if ale_on:
                 a.cds += continuity_shift(rhoi, rhoj, dsi, dsj, G, vj)

@@ -115,8 +115,8 @@ def eos_pressure(rho: float, rho0: float, c0: float, gamma: int):
     """Equation of state p = (ρ0 c0²/γ)[(ρ/ρ0)^γ − 1], with c0 the sound speed at ρ0 for every γ.
 
     γ = 1 is the linear EOS p = c0² (ρ − ρ0) of the paper's eq. (33), written as such so that δ-LES-SPH's pressure
-    is the same float to the last bit; γ = 7 is Tait's, the EOS of Monaghan 1994 (les-sph only, docs/walls.md,
-    session 11). (1 + d)^γ − 1 with d = (ρ − ρ0)/ρ0 is built by f ← f + d(1 + f), free of the cancellation of
+    is the same float to the last bit; γ = 7 is Tait's, the EOS of Monaghan 1994 (les-sph only,
+    docs/les_sph.md). (1 + d)^γ − 1 with d = (ρ − ρ0)/ρ0 is built by f ← f + d(1 + f), free of the cancellation of
     pow(ρ/ρ0, γ) − 1, which in float32 costs 0.1 Pa of a 300 Pa hydrostatic pressure."""
     if gamma == 1:
         return c0 * c0 * (rho - rho0)

@@ -484,7 +484,7 @@ def test_cli_main(tmp_path, capsys):
 
 
 def test_kernel_fill_of_a_lattice_and_of_the_particle_gas():
-    """kernel_fill (docs/walls.md, session 4): the Wendland C2 kernel sum of a square lattice with the rest area per
+    """kernel_fill (docs/continuity.md): the Wendland C2 kernel sum of a square lattice with the rest area per
     particle is 1 to the kernel's partition-of-unity error (measured 1.0012 at h = 2Δr; bound 2e-3); a checkerboard
     over the whole tank — half the number density, the "particle gas" — gives 0.5 (measured 0.503, its lattice
     spacing √2 Δr makes the partition error larger; bound 1e-2), and no particle away from the walls gives NaN."""

@@ -211,7 +211,7 @@ def test_artificial_viscosity_only_dissipates(device, heave_case):
 
 
 def test_transport_continuity_follows_the_shifted_particles(device, heave_case):
-    """numerics.ale_terms = "transport" (docs/walls.md, session 4): continuity gains C_i^δu = −ρ_i Σ_j δu_ji·∇_i W_ij V_j
+    """numerics.ale_terms = "transport" (docs/continuity.md): continuity gains C_i^δu = −ρ_i Σ_j δu_ji·∇_i W_ij V_j
     (the SPH divergence of the particles' own shifting velocity, so that ρ_i follows particles that move with
     u + δu). Checked against a host evaluation with the solver's δu on a disordered block far from the walls: the
     difference of dρ/dt between "transport" and "none" equals the host sum to 1e-4 of its largest value, and is

@@ -1,6 +1,6 @@
-"""Short physics runs on the CPU against analytic values (issue 2): hydrostatics at rest and under a constant
+"""Short physics runs on the CPU against analytic values: hydrostatics at rest and under a constant
 20 g tank acceleration, the violent heave at N = 25 up to the first roof impact, and whether the heave's fluid
-stays a fluid over 4 T at N = 12 (with and without particle shifting; docs/walls.md, session 3)."""
+stays a fluid over 4 T at N = 12 (with and without particle shifting; docs/continuity.md)."""
 import numpy as np
 import pytest
 
@@ -70,7 +70,7 @@ def test_hydrostatic_rest(device, case_file):
     # The hydrostatic case settles the lattice for 0.2 s before t = 0 (run.settle_time, warpsph/settle.py: without
     # it the free surface's start-up transient reaches 2.4 %) and caps the shifting at β = 1/16 of the velocity
     # differences (numerics.shifting_cap: with the paper's β = 1/2 a current grows ~2× per 0.15 s, 2.7 % at 0.5 s,
-    # settled or not). docs/walls.md, session 7. Measured (CPU, 2026-12-12): series max 0.31 %, interior at most
+    # settled or not). docs/continuity.md. Measured (CPU, 2026-12-12): series max 0.31 %, interior at most
     # 0.30 %, all particles 0.28 % at 0.5 s.
     f = sol.fields(st)
     speed = np.linalg.norm(f["u"], axis=1)
@@ -135,8 +135,8 @@ def _heave(heave_case, device, wall, periods=0.75, N=25):
 
 @pytest.fixture(scope="module")
 def heave_run(heave_case):
-    """The paper's case (free-slip) at N = 25 over one period (issue 3 asks the closure over one period; issue 2
-    the roof impact within 0.75 T), shared by the tests below (one ~2 min CPU run)."""
+    """The paper's case (free-slip) at N = 25 over one period (checked: the closure over one
+    period, the roof impact within 0.75 T), shared by the tests below (one ~2 min CPU run)."""
     return _heave(heave_case, "cpu", "free-slip", periods=1.0)
 
 
@@ -190,12 +190,12 @@ def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, he
     default walls, which hold tension) keeps the fluid on the bottom in tension until it cavitates numerically and
     separates; the slab then hits the roof flat and E_diss (28) falls at once, like the 1D model's first step
     (2.28 ΔE). δ-LES-SPH (the module's N = 25 run) keeps the fluid together and shows no such step. Measured
-    2026-12-13 at N = 25 over 0.7 T (docs/walls.md, session 11): half the bottom bare at 0.393 T, p_min −30 kPa
+    2026-12-13 at N = 25 over 0.7 T (docs/les_sph.md): half the bottom bare at 0.393 T, p_min −30 kPa
     (the physical suction ρ(ω²A − g)H ≈ 6 kPa); the slab at the roof at 0.483 T with 2.93 m/s; largest 0.05 T fall
-    of E_diss (28) 1.44 ΔE (at 0.532 T), −1.42 / −1.96 ΔE at 0.52 / 0.7 T; closure 0.156 ΔE (linear EOS, session
-    10: the same times, −1.41 ΔE at 0.52 T, 0.12 ΔE). With h = 2Δr (session 9) the same N = 25 run separated at
+    of E_diss (28) 1.44 ΔE (at 0.532 T), −1.42 / −1.96 ΔE at 0.52 / 0.7 T; closure 0.156 ΔE (linear EOS:
+    the same times, −1.41 ΔE at 0.52 T, 0.12 ΔE). With h = 2Δr the same N = 25 run separated at
     0.45–0.50 T and hit the roof at 0.60 T; the paper (N = 200): 0.385 and 0.462 T. δ-LES-SPH: largest 0.05 T fall
-    0.34 ΔE, at 0.655 T (docs/walls.md, session 8)."""
+    0.34 ΔE, at 0.655 T (docs/les_sph.md)."""
     case = load_case(case_file("heave_tank_les_sph"), overrides={"numerics.N": 25, "run.periods": 0.7})
     assert case.h == pytest.approx(1.3 * case.dr)
     T, L, dr = case.motion.period, case.tank.L, case.dr
@@ -255,7 +255,7 @@ def _coherence_run(heave_case, periods=4.0, **ov):
 
 @pytest.mark.slow
 def test_heave_without_shifting_stays_a_fluid_and_dissipates_steadily(heave_case):
-    """docs/walls.md, session 3: without particle shifting the fragmented fluid stays a fluid over 4 T — it never
+    """docs/continuity.md: without particle shifting the fragmented fluid stays a fluid over 4 T — it never
     covers the tank (measured 2026-12-12: 0.68 at 4 T, ≤ 0.75 throughout; kernel fill 0.98), the fixed walls take
     energy out (E_B −0.93 ΔE) and the dissipation goes on at a steady rate (−2.64 ΔP over 1–4 T), between zero and
     the 1D inelastic model's −4.57 ΔP, which loses all the relative kinetic energy at every impact (the upper
@@ -269,7 +269,7 @@ def test_heave_without_shifting_stays_a_fluid_and_dissipates_steadily(heave_case
 
 @pytest.mark.slow
 def test_heave_with_shifting_stays_a_fluid(heave_case):
-    """The scheme as it runs by default: shifting with the transport continuity (docs/walls.md, session 4). The
+    """The scheme as it runs by default: shifting with the transport continuity (docs/continuity.md). The
     fluid stays a fluid over 4 T (measured 2026-12-12: covered 0.73, kernel fill 0.97 at 4 T) and dissipates at a
     steady rate (−3.09 ΔP over 1–4 T at this coarse N, within the same physical bounds as above). The closure bound
     is 1.5e-3 ΔE over the 4 T (measured 7.5e-4): the shifting power is larger now that the shifting moves mass, and

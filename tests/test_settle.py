@@ -1,4 +1,4 @@
-"""Settling of the initial state before t = 0 (run.settle_time, warpsph/settle.py; docs/walls.md, session 7)."""
+"""Settling of the initial state before t = 0 (run.settle_time, warpsph/settle.py; docs/continuity.md)."""
 import numpy as np
 import pytest
 

@@ -191,7 +191,7 @@ def test_les_sph_budget_closes(heave_case, variant):
 def test_walls_that_never_pull_let_the_fluid_go_without_feeding_it(heave_case, scheme):
     """numerics.wall_tension = false: a fluid–dummy pair in tension drops out whole (force and compression), so as
     the slab leaves the bottom after t/T = 0.25 the walls do no work on it: E_B stays near its level of the
-    compression phase. Clamping only the force (the option before session 5) kept the pair's compression term,
+    compression phase. Clamping only the force (an earlier form of the option) kept the pair's compression term,
     whose power V_i V_j p_i u_i·∇W fed the detaching fluid. N = 16 to 0.4 T, measured 2026-12-12 (docs/walls.md):
     max E_B 0.036 ΔE (delta-les-sph) and 0.013 ΔE (les-sph); the force clamp alone gave 0.33 and 0.20 ΔE."""
     case, ser = _run_to_end(heave_case, **{"numerics.N": 16, "run.periods": 0.4, "numerics.scheme": scheme,

@@ -124,7 +124,7 @@ def test_interrupted_study_resumes_and_skips_finished_members(tmp_path):
 
 
 def test_study_from_an_earlier_version_resumes(tmp_path):
-    """A study written before a key joined the case format (here numerics.les_artificial_viscosity, session 6; left
+    """A study written before a key joined the case format (here numerics.les_artificial_viscosity; left
     at its default) resumes: the manifest's hashes, the member files' cases and the checkpoints lack the key, and
     neither the study nor the run refuses them as another case. Emulated by removing the key from everything the
     first invocation recorded, then running the same command again."""

@@ -1,4 +1,4 @@
-"""Benchmark of the RK4 step (issue 7): particles, neighbours, ms per step, particle-steps/s, pair interactions/s,
+"""Benchmark of the RK4 step (docs/performance.md): particles, neighbours, ms per step, particle-steps/s, pair interactions/s,
 the bare neighbour-count ceiling on the same particles, GPU memory and the share of device time per kernel.
 
     python tools/bench.py --device cuda:0 --N 50 100 200 400 800 [--steps 50] [--json out.json] [--order ...]

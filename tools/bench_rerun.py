@@ -1,4 +1,4 @@
-"""Cost of live rerun logging (issue 5): the same run with and without ``--rerun FILE.rrd``.
+"""Cost of live rerun logging (docs/performance.md): the same run with and without ``--rerun FILE.rrd``.
 
     python tools/bench_rerun.py [--N 25] [--periods 0.2] [--device cpu] [--repeat 2] [--snapshot-every 0.05]
 Prints the wall times of the whole `warpsph run` command, the overhead and the recording size.

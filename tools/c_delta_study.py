@@ -1,4 +1,4 @@
-"""The C_δ question (issue 2, spec §2.4): run hydrostatic rest and the heave case with C_δ = 6 (as printed) and
+"""The C_δ question (spec §2.4, docs/c_delta.md): run hydrostatic rest and the heave case with C_δ = 6 (as printed) and
 C_δ = 6·C_S = 1.08 (the reading (6 C_S l)² ‖D‖), report stability, the active Δt bound and the dissipation.
 
     python tools/c_delta_study.py --N 50 --periods 2 [--device cuda:0] [--out DIR] [--variants ...]

@@ -1,4 +1,4 @@
-"""Does the fluid leave the bottom in the tension phase, and where does it cavitate? (issue 6, docs/walls.md)
+"""Does the fluid leave the bottom in the tension phase, and where does it cavitate? (docs/les_sph.md)
 
     python tools/cavitation_scan.py RUN.h5 [--from 0.2] [--to 0.6] [--p-cav -5000]
 Reads the snapshots of a run made with `output.fields` holding "x" and "p" (e.g.

@@ -1,4 +1,4 @@
-"""How much of the tank the particles cover, against the energy terms, frame by frame (docs/walls.md, session 3).
+"""How much of the tank the particles cover, against the energy terms, frame by frame (docs/continuity.md).
 
     python tools/fill_scan.py RUN.h5 [RUN2.h5 ...]
 For each snapshot: the fraction of 4Δr cells of the tank holding at least one particle (0.5 for the fluid at rest,
@@ -24,7 +24,7 @@ def scan(path):
         s, fr, a = h["series"], h["frames"], h.attrs
         T, dE, L, D, dr = a["T"], a["dE"], a["L"], a["D"], a["dr"]
         area = L * a["H"] / a["n_fluid"]
-        h_ = a.get("h", 2.0 * dr)  # files before session 10 hold no h: they ran with h = 2Δr
+        h_ = a.get("h", 2.0 * dr)  # files written before numerics.h_over_dr hold no h: they ran with h = 2Δr
         t = s["t"][()]
         print(f"{path}: {a['status']}, N = {a['N']}, to t/T = {t[-1] / T:.3f}")
         print("| t/T | covered | kernel sum | E_diss/ΔE | E_B/ΔE | E_C/ΔE | p_min (Pa) | u_max (m/s) |")

@@ -1,4 +1,4 @@
-"""Where the energy of an impact goes: kinetic, compressible and dissipated energy across a time window (issue 6).
+"""Where the energy of an impact goes: kinetic, compressible and dissipated energy across a time window (docs/les_sph.md).
 
     python tools/impact_energy.py RUN.h5 [RUN2.h5 ...] [--from 0.44] [--to 0.5] [--every 0.005]
 Prints, every `--every` periods in [from, to]: Ê_K, E_C, E_diss from the energies (28), the same with

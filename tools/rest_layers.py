@@ -1,4 +1,4 @@
-"""The shifting against the current at rest, by region (docs/walls.md, session 7).
+"""The shifting against the current at rest, by region (docs/continuity.md).
 
     python tools/rest_layers.py [KEY=VALUE ...]      e.g.  python tools/rest_layers.py numerics.shifting_cap=0.5
 Hydrostatic case, N = 20, to 0.3 s, CPU. At 0.0005, 0.05, 0.1, 0.2, 0.3 s, for the first two fluid layers above the

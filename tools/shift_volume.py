@@ -1,4 +1,4 @@
-"""Where the particle shifting creates volume, and where it does work (docs/walls.md, session 4).
+"""Where the particle shifting creates volume, and where it does work (docs/continuity.md).
 
     python tools/shift_volume.py [KEY=VALUE ...]      e.g.  python tools/shift_volume.py numerics.N=12 run.periods=2
 Heave case on the CPU (N = 12, 2 T by default). Every 20 steps, from the shifting velocity δu of the last RK stage:

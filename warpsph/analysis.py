@@ -607,7 +607,7 @@ def energy_split(t, comps: Mapping[str, Sequence[float]], t_at: float) -> Dict[s
 def bottom_contact(x, L, dr):
     """(fraction of the Δr bins of the bottom with a fluid particle below 1.5 Δr, largest gap between the bottom and
     the lowest particle of a column, in Δr) for particles `x` (n, 2): 1 and ~0.5 while the fluid sits on the
-    bottom; the numerical cavitation of les-sph lifts it off in the tension phase (issue 6, docs/walls.md)."""
+    bottom; the numerical cavitation of les-sph lifts it off in the tension phase (docs/les_sph.md)."""
     nb = int(round(L / dr))
     col = np.clip((x[:, 0] / dr).astype(int), 0, nb - 1)
     low = np.full(nb, np.inf)
@@ -622,7 +622,7 @@ def impact_recoil(t, Mv, M):
     over a window that holds the impact: the fastest approach (largest v̂_G = Mv/M, towards the roof: up) and the
     most negative v̂_G after it (the recoil), with the restitution e = −recoil/approach. e ≈ 0 for the perfectly
     inelastic impact of the 1D model (Sec. VII.C), 1 for an elastic bounce; NaN when the fluid does not come back
-    down inside the window (issue 6: les-sph's slab bounces off the roof, docs/walls.md, session 9). Returns a dict
+    down inside the window (les-sph's slab bounces off the roof, docs/les_sph.md). Returns a dict
     (approach, t_approach, recoil, t_recoil, e), velocities in m/s."""
     v = np.asarray(Mv, dtype=np.float64) / M
     i = int(np.argmax(v))
@@ -634,7 +634,7 @@ def impact_recoil(t, Mv, M):
 
 def covered_fraction(x, L, D, dr) -> float:
     """Fraction of the tank [0, L] × [0, D] whose 4Δr cells hold at least one of the particles `x` (n, 2): H/D for
-    the fluid at rest, 1 when the particles are spread over the whole tank (docs/walls.md, session 3)."""
+    the fluid at rest, 1 when the particles are spread over the whole tank (docs/continuity.md)."""
     c = 4.0 * dr
     x = np.asarray(x, dtype=np.float64)
     H, _, _ = np.histogram2d(x[:, 0], x[:, 1], bins=[int(L / c), int(D / c)], range=[[0, L], [0, D]])

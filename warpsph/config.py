@@ -385,7 +385,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "shifting": _Key(_Bool(), True),
         "shifting_R": _Key(_NONNEG, 0.2),
         "shifting_n": _Key(_Num(integer=True, ge=1, le=16), 4),
-        "shifting_cap": _Key(_Num(gt=0.0, le=1.0), 0.5),  # the 1/2 of (37)'s cap; docs/walls.md, session 7
+        "shifting_cap": _Key(_Num(gt=0.0, le=1.0), 0.5),  # the 1/2 of (37)'s cap; docs/continuity.md
         "ale_sun2019_term": _Key(_Bool(), True),
         "wall_tension": _Key(_Bool(), True),
         "wall_contact": _Key(_Bool(), True),  # docs/walls.md
@@ -409,8 +409,8 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "fs_scan_radius": _Key(_POS, 1.0, "h"),
         "sps_Cs": _Key(_NONNEG, 0.12),
         "sps_CI": _Key(_NONNEG, 0.0066),
-        "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/walls.md, session 6
-        "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0),  # h/Δr; ≠ 2 for les-sph only (docs/walls.md, session 10)
+        "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/les_sph.md
+        "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0),  # h/Δr; ≠ 2 for les-sph only (docs/les_sph.md)
         "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1),  # γ; 7 (Tait) for les-sph only (docs/walls.md, s. 11)
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
@@ -1138,8 +1138,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
 
     # keys of the comparison scheme only. δ-LES-SPH is defined with no artificial viscosity, h = 2Δr (its filter
     # l = 2h = 4Δr in (34), (36), (37)) and the linear EOS of eq. (33); classical SPH is commonly run with a shorter h,
-    # where the tensile instability the comparison needs is open (docs/walls.md, session 10), and Monaghan 1994 used
-    # Tait's EOS (γ = 7; session 11)
+    # where the tensile instability the comparison needs is open (docs/les_sph.md), and Monaghan 1994 used
+    # Tait's EOS (γ = 7)
     for key, spec_value, why in (("les_artificial_viscosity", 0, "δ-LES-SPH has no artificial viscosity"),
                                  ("h_over_dr", 2, "δ-LES-SPH is defined with h = 2Δr, l = 4Δr"),
                                  ("eos_gamma", 1, "δ-LES-SPH uses the linear EOS of eq. 33")):

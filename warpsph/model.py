@@ -170,7 +170,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     img = walls.astype(np.float64).copy()
     img[:, 0] = np.where(walls[:, 0] < 0.0, -walls[:, 0], np.where(walls[:, 0] > L_, 2.0 * L_ - walls[:, 0], walls[:, 0]))
     img[:, 1] = np.where(walls[:, 1] < 0.0, -walls[:, 1], np.where(walls[:, 1] > D_, 2.0 * D_ - walls[:, 1], walls[:, 1]))
-    h = case.h  # numerics.h_over_dr · Δr: 2Δr, the les-sph case file's 1.3Δr (docs/walls.md, session 10)
+    h = case.h  # numerics.h_over_dr · Δr: 2Δr, the les-sph case file's 1.3Δr (docs/les_sph.md)
     prm = SPHParams()
     prm.n_fluid = nf
     prm.n_total = nf + nb

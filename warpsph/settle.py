@@ -1,4 +1,4 @@
-"""Settling of the initial state before t = 0 (``run.settle_time``; docs/walls.md, session 7).
+"""Settling of the initial state before t = 0 (``run.settle_time``; docs/continuity.md).
 
 The lattice starts with the continuous hydrostatic pressure, which is not the discrete equilibrium of the scheme:
 at the free surface the truncated support of −Σ_j (p_i + p_j) ∇W_ij V_j leaves the top layers 0.1–0.2 g out of

@@ -57,7 +57,7 @@ class _Reducer:
 BLOCK_DIM = 256  # threads per block of the tiled reductions (4 elements of a 1024-tile each)
 
 LANE_MAX_PARTICLES = 60_000  # auto lanes: split a neighbour walk over fewer particles than this (docs/performance.md,
-# H200, 2026-12-12, session 7: 9 lanes 0.96 against 1.49 ms per step at N = 50 (8 362 fluid), 1.48 against 1.52 at
+# H200, 2026-12-12: 9 lanes 0.96 against 1.49 ms per step at N = 50 (8 362 fluid), 1.48 against 1.52 at
 # N = 100 (33 342) on the lattice and 1.63 against 2.00 ms on a real run's state at 8 T; 3.98 against 2.65 ms at
 # N = 200 (133 582). The crossover lies between the last two sizes, unmeasured; 60 000 is near their geometric middle, 67 000.)
 
@@ -76,7 +76,7 @@ def neighbour_lanes(requested, n_fluid, device):
     return int(neighbors.LANES_2D)
 
 
-GRID_CELLS_GPU = 2  # auto grid refinement on a GPU with one lane (docs/performance.md, session 8, H200: 11-14 % faster
+GRID_CELLS_GPU = 2  # auto grid refinement on a GPU with one lane (docs/performance.md, H200: 11-14 % faster
 # steps from N = 200 up, 4-12 % at N = 50-100, than m = 1; m = 3 slower at every N)
 
 
@@ -356,7 +356,7 @@ class SolverDeltaLES:
         """Queue copies of the series ring, its row counter, the snapshot counters and the clock into host mirrors
         (page-locked on a GPU, so the copies are asynchronous) behind the work launched so far; returns what
         ``wait_host`` waits on. The step loop launches the next steps and only then waits, so the device never
-        idles while the host writes the output (warpsph.simulation, issue 7)."""
+        idles while the host writes the output (warpsph.simulation)."""
         srcs = {name: getattr(self, name) for name in ("ring", "rows", "snap_count", "snap_t", "snap_step")}
         srcs.update(t=state.t, step=state.step)
         cuda = wp.get_device(self.device).is_cuda
