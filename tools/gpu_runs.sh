@@ -1,37 +1,39 @@
 #!/usr/bin/env bash
-# Fourteenth GPU batch (session 6; issues 6, 7, 8). One process at a time (two side by side lose 20–30 %,
-# docs/performance.md). PARTS picks, in this order (default "bench les"):
-#   bench  tools/bench.py with one thread per particle and one per neighbour cell (numerics.neighbour_lanes 1, 9)
-#          at N = 50, 100, 200 and, one lane only, 400, 800; one lane on grids of 1, 2, 3 cells per support
-#          (numerics.grid_cells_per_support; session 8), on the lattice (the reordered order measured the same);
-#          the fastest lane count at N = 100 is kept in /tmp/warpsph_lanes100 for the runs of later calls on the same
-#          warm machine (LANES overrides it);
-#   pipe   the pipelined step loop against the plain one at N = 50 over 0.3 T (the files must be equal; run it first:
-#          if they differ, the later parts of the call run with WARPSPH_PIPELINE=off);
-#   benchck the same benchmark from the ensemble's member checkpoints (the state and slot order of a real run at
-#          6–8 T: the profile of the violent flow; needs the ensemble in /tmp/ens or ENS_DIR);
-#   les    les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV ("name:options|..."),
-#          default: the default walls and numerics.wall_tension = false (issue 6: cavitation, the flat roof impact,
-#          E_diss over 4 T), WLES s each;
-#   delta  δ-LES-SPH at N = NDEL (default NLES) over PDEL periods (default 4), snapshots every SDEL T (default 0.05;
-#          session 11), WDEL s;
-#   cap    the heave at N = 100 over PCAP periods (default 4) once per shifting cap β in CAPS (default "0.125 0.25";
-#          numerics.shifting_cap, the paper's 1/2 is the ensemble's and session 5's runs): does the smaller cap that
-#          holds the tank at rest (docs/walls.md, session 7) turn the shifting's power negative at N = 100 as at N = 25-50,
-#          and what does it do to the rate and the split? WCAP s each;
-#   n200   the session-5 N = 200 default run (5.6 T since session 10; carried as N200_TGZ, default
-#          out/next/heave_N200_fields.tgz, 28 MB: too big to ride with the staging's call 2, so a call of its own; or
-#          resumed in place in /tmp/n200 on a warm machine) towards P200 periods (default 8) for W200 seconds
-#          (issue 8: the rate against the paper's −2.906); packed as heave_N200_fields.tgz.partNN;
-#   ens    the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another for at most
-#          WENS seconds in all (SIGINT then: the running member checkpoints, the rest wait for the next call); it resumes
-#          in place on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
+# The device runs behind docs/performance.md, docs/validation.md, docs/walls.md, docs/continuity.md and
+# docs/les_sph.md, one part per measurement. Run on the device machine from the repository root:
+#   PARTS="bench les_sph" [VAR=VALUE ...] bash tools/gpu_runs.sh
+# One process at a time (two side by side lose 20–30 %, docs/performance.md). PARTS picks, in this order
+# (default "bench les_sph"):
+#   bench            tools/bench.py with one thread per particle and one per neighbour cell (numerics.neighbour_lanes
+#                    1, 9) at N = 50, 100, 200 and, one lane only, 400, 800; one lane on grids of 1, 2, 3 cells per
+#                    support (numerics.grid_cells_per_support), on the lattice; the fastest lane count at N = 100 is
+#                    kept in /tmp/warpsph_lanes100 for the later parts on the same warm machine (LANES overrides it);
+#   bench_order      tools/bench.py on the lattice, scrambled and reordered particle orders at N = BN (default 50 100
+#                    200 400 800), and N = 1600;
+#   pipeline         the pipelined step loop against the plain one at N = 50 over 0.3 T (the files must be equal; run
+#                    it first: if they differ, the later parts run with WARPSPH_PIPELINE=off);
+#   bench_checkpoint the benchmark from the ensemble's member checkpoints (the state and slot order of a real run at
+#                    6–8 T; needs the ensemble in /tmp/ens or ENS_DIR);
+#   c_delta          tools/c_delta_study.py at N = 50 over 2 T, variants CDV, WCD s each (docs/c_delta.md);
+#   heave            δ-LES-SPH at N = NH (default 100) over PH periods (default 8), once per variant of HV
+#                    ("name:options|...", e.g. HV="default:|off:--set numerics.shifting=false"), WH s each;
+#   les_sph          les-sph at N = NLES (default 100) over PLES periods (default 4), once per variant of LESV
+#                    ("name:options|..."), default: the default walls and numerics.wall_tension = false, WLES s each;
+#   delta            δ-LES-SPH at N = NDEL (default NLES) over PDEL periods (default 4), snapshots every SDEL T
+#                    (default 0.05), WDEL s;
+#   shifting_cap     the heave at N = 100 over PCAP periods (default 4) once per shifting cap β in CAPS (default
+#                    "0.125 0.25"; numerics.shifting_cap, docs/continuity.md), WCAP s each;
+#   heave_N200       the N = 200 default run (carried as N200_TGZ, default out/next/heave_N200_fields.tgz, or resumed
+#                    in place in /tmp/n200 on a warm machine) towards P200 periods (default 8) for W200 seconds;
+#   ensemble         the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another
+#                    for at most WENS seconds in all (SIGINT then: the running member checkpoints); it resumes in place
+#                    on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
 # Every run is packed as NAME.tgz.partNN pieces of at most 15 MiB (the device returns at most 8 files of 16 MiB);
 # at home: cat NAME.tgz.part* | tar xz.
 set -u
 export PYTHONUNBUFFERED=1
 L="$OUT/batch.log"
-PARTS=${PARTS:-bench les}
+PARTS=${PARTS:-bench les_sph}
 NLES=${NLES:-100}
 pack() {  # pack NAME FILES...: NAME.tgz.part00, part01, ... in $OUT, then remove the files
   local name=$1; shift
@@ -41,6 +43,33 @@ lanes() { if [ -n "${LANES:-}" ]; then echo "$LANES"; elif [ -f /tmp/warpsph_lan
 for part in $PARTS; do
   echo "=== $part $(date -u +%FT%TZ)" >> "$L"
   case $part in
+    bench_order)
+      # particle order in memory: lattice, scrambled and reordered (kernels/reorder.py), and N = 1600 for memory
+      python3 tools/bench.py --device cuda:0 --N ${BN:-50 100 200 400 800} --steps 30 --order lattice scrambled reordered \
+        --json "$OUT"/bench_order.json >> "$L" 2>&1
+      python3 tools/bench.py --device cuda:0 --N 1600 --steps 10 --json "$OUT"/bench1600.json >> "$L" 2>&1 ;;
+    c_delta)
+      # the C_δ question and the wall variants at N = 50 (docs/c_delta.md)
+      python3 tools/c_delta_study.py --N 50 --periods 2 --device cuda:0 --out /tmp/c_delta --wall-limit "${WCD:-90}" \
+        --variants ${CDV:-rest-1.08 heave-1.08 heave-1.08-noslip rest-6 heave-6} >> "$L" 2>&1 ;;
+    heave)
+      # δ-LES-SPH heave runs at N = NH (default 100) over PH periods (default 8), once per variant of HV
+      # ("name:options|...", default the shipped case alone), WH s each; HRESUME=1 resumes the files of an earlier call
+      # carried in HDIR (default out/heave)
+      K=$(lanes)
+      IFS='|' read -ra VARS <<< "${HV:-default:}"
+      for vs in "${VARS[@]}"; do
+        v=${vs%%:*}; S=${vs#*:}; D="$OUT/heave_$v"; RS=""
+        mkdir -p "$D"
+        if [ "${HRESUME:-0}" = 1 ]; then
+          [ -d "${HDIR:-out/heave}/heave_$v" ] && cp -r "${HDIR:-out/heave}/heave_$v/." "$D"/; RS=--resume
+        fi
+        python3 tools/heave_validation.py --N "${NH:-100}" --periods "${PH:-8}" --set numerics.neighbour_lanes=$K \
+          --set 'output.fields=["x","rho","muT_mu"]' --set output.series_every=8 $S --t-split "${PH:-8}T" \
+          --out "$D" --wall-limit "${WH:-300}" $RS >> "$L" 2>&1
+        python3 tools/fill_scan.py "$D"/heave_N*.h5 >> "$L" 2>&1
+        pack heave_$v heave_$v
+      done ;;
     bench)
       python3 tools/bench.py --device cuda:0 --N 50 100 200 --steps 30 --lanes 1 9 --grid 1 2 3 \
         --json "$OUT"/bench_small.json >> "$L" 2>&1
@@ -52,8 +81,8 @@ rows = [r for r in json.load(open(sys.argv[1])) if r["N"] == 100 and r["order"] 
 print(min(rows, key=lambda r: r["ms_per_step"])["lanes"])
 EOF
       echo "lanes chosen for N = 100: $(cat /tmp/warpsph_lanes100)" >> "$L" ;;
-    pipe)
-      # the pipelined step loop (the CUDA default since session 6) against the plain one: same file bit for bit
+    pipeline)
+      # the pipelined step loop (the CUDA default) against the plain one: same file bit for bit
       for m in on off; do
         python3 -m warpsph run heave_tank --N 50 --periods 0.3 --quiet --pipeline $m --set output.snapshot_every=0.02 \
           --out /tmp/pipe_$m.h5 --overwrite >> "$L" 2>&1
@@ -73,12 +102,12 @@ EOF
            echo "pipelined loop differs or failed: WARPSPH_PIPELINE=off for the rest of this call" >> "$L" ;;
       esac
       ;;
-    benchck)
+    bench_checkpoint)
       D=/tmp/ens; mkdir -p $D
       if [ ! -d $D/table1 ] && [ -n "${ENS_DIR:-}" ]; then cat "$ENS_DIR"/table1.tgz.part* | tar xz -C $D; fi
       python3 tools/bench.py --device cuda:0 --checkpoint $D/table1/member_000.h5.ckpt.npz --steps 30 --lanes 1 9 \
         --grid 1 2 3 --json "$OUT"/bench_checkpoint.json >> "$L" 2>&1 ;;
-    les)
+    les_sph)
       K=$(lanes)
       IFS='|' read -ra VARS <<< "${LESV:-default:|notension:--set numerics.wall_tension=false}"
       for vs in "${VARS[@]}"; do
@@ -90,13 +119,13 @@ EOF
         pack les_$v les_$v
       done ;;
     delta)
-      # δ-LES-SPH on the same grid as `les` (issue 6: the scheme that does not cavitate, for the Fig. 8 comparison)
+      # δ-LES-SPH on the same grid as `les_sph` (the scheme that does not cavitate, for the Fig. 8 comparison)
       K=$(lanes); mkdir -p "$OUT/delta"
       python3 tools/heave_validation.py --N "${NDEL:-$NLES}" --periods "${PDEL:-4}" --set numerics.neighbour_lanes=$K \
         --set output.snapshot_every="${SDEL:-0.05}" --set 'output.fields=["x","p"]' --set output.series_every=4 \
         --out "$OUT/delta" --wall-limit "${WDEL:-300}" >> "$L" 2>&1
       pack delta delta ;;
-    cap)
+    shifting_cap)
       K=$(lanes)
       for b in ${CAPS:-0.125 0.25}; do
         mkdir -p "$OUT/cap_$b"
@@ -105,7 +134,7 @@ EOF
           --set output.series_every=4 --t-split 4T --out "$OUT/cap_$b" --wall-limit "${WCAP:-200}" >> "$L" 2>&1
         pack cap_$b cap_$b
       done ;;
-    n200)
+    heave_N200)
       D=/tmp/n200; mkdir -p $D; Z=${N200_TGZ:-out/next/heave_N200_fields.tgz}
       if [ ! -f $D/heave_N200_fields.h5 ]; then
         if [ -f "$Z" ]; then tar xzf "$Z" -C $D; else cat "$Z".part* | tar xz -C $D; fi
@@ -114,7 +143,7 @@ EOF
         --out $D --wall-limit "${W200:-300}" --resume >> "$L" 2>&1
       (cd $D && tar czf - heave_N200_fields.h5 heave_N200_fields.h5.ckpt.npz heave_N200_fields_analysis.json \
         | split -b 15M -d - "$OUT/heave_N200_fields.tgz.part") ;;
-    ens)
+    ensemble)
       # the study lives in /tmp/ens on the device (kept while the machine stays warm, so back-to-back calls resume
       # it in place); a copy is packed into $OUT at the end of every call
       K=$(lanes); D=/tmp/ens; mkdir -p $D
