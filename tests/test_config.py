@@ -113,7 +113,7 @@ def test_noslip_differs_only_in_wall():
 
 def test_les_sph_case_differs_only_in_scheme_artificial_viscosity_smoothing_length_and_eos():
     """The paper's comparison scheme as shipped (Monaghan 1994 + SPS with α = 0.1, h = 1.3Δr and Tait's EOS,
-    docs/walls.md sessions 9–11) runs the same tank, fill, fluid, motion, time-step factors and output as
+    docs/les_sph.md) runs the same tank, fill, fluid, motion, time-step factors and output as
     heave_tank."""
     a = load_case(CASES / "heave_tank.toml").to_dict()
     b = load_case(CASES / "heave_tank_les_sph.toml").to_dict()

@@ -159,7 +159,7 @@ def test_heave_N25_keeps_particles_inside(heave_run):
 
 @pytest.mark.slow
 def test_energy_budget_closes_on_violent_heave(heave_run):
-    """Issue 3: closure ε < 1e-3 ΔE, R_FF at round-off, frame identity (29) to 1e-9, dissipative signs."""
+    """The energy budget: closure ε < 1e-3 ΔE, R_FF at round-off, frame identity (29) to 1e-9, dissipative signs."""
     case, m, st, ser, t_hit, finite = heave_run
     dE = case.dE
     assert np.abs(ser["eps"]).max() < 1e-3 * dE
@@ -185,7 +185,7 @@ def _largest_drop(ser, T, window):
 
 @pytest.mark.slow
 def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, heave_run):
-    """Issue 6 (paper §VII.B, Fig. 5–8): the classical scheme as shipped (cases/heave_tank_les_sph.toml: les-sph
+    """The les-sph comparison (paper §VII.B, Fig. 5–8): the classical scheme as shipped (cases/heave_tank_les_sph.toml: les-sph
     with Monaghan's artificial viscosity α = 0.1, the classical smoothing length h = 1.3Δr, Tait's EOS and the
     default walls, which hold tension) keeps the fluid on the bottom in tension until it cavitates numerically and
     separates; the slab then hits the roof flat and E_diss (28) falls at once, like the 1D model's first step
@@ -222,7 +222,7 @@ def test_les_sph_cavitates_then_loses_energy_at_a_flat_roof_impact(case_file, he
     assert np.abs(ser["eps"]).max() < 0.2 * case.dE
     # the slab reaches the roof near the paper's time (0.462 T at N = 200; 0.60 T at N = 25 with h = 2Δr) at about
     # the 1D model's relative speed ωA(1 − cos θ) = 0.669 ωA (3.04 m/s; measured 2.93 here), then recoils
-    # (e = 0.55 here, 0.44 / 0.42 at N = 50 / 100; 0.69–0.76 at N = 50–200 with h = 2Δr: docs/walls.md, sessions 9–11)
+    # (e = 0.55 here, 0.44 / 0.42 at N = 50 / 100; 0.69–0.76 at N = 50–200 with h = 2Δr: docs/les_sph.md)
     mo, fl = case.motion, case.fluid
     v_1d = ballistic_closed_form(mo.A, mo.omega, case.tank.D, fl.fill_height, L=L).v_rel[0]
     w = (ser["t"] > 0.4 * T) & (ser["t"] < 0.7 * T)

@@ -1,4 +1,4 @@
-"""Long heave runs for docs/validation.md (issues 2, 3): run the paper's case at a given N, then analyse it.
+"""Long heave runs for docs/validation.md: run the paper's case at a given N, then analyse it.
 
     python tools/heave_validation.py --N 100 --periods 8 [--set numerics.wall_tolerance=4] [--out DIR] [--resume]
 Prints the analysis (first impact, E_diss split at --t-split, regression rate, closure, Δt bounds) and writes

@@ -646,7 +646,7 @@ def kernel_fill(x, L, D, h, area, chunk=512) -> float:
     support 2h; fluid neighbours only, hence the wall margin), where a = the fluid area per particle at rest
     (L H / n_fluid). About 1 for a coherent fluid (the particles tile the area their masses and densities describe,
     to the density change ρ/ρ0 − 1 of a few per cent); 0.5 for the "particle gas" that fills the tank at half the
-    number density (docs/walls.md, sessions 3–4). NaN when no particle is that far from the walls."""
+    number density (docs/continuity.md). NaN when no particle is that far from the walls."""
     x = np.asarray(x, dtype=np.float64)
     x = x[np.argsort(x[:, 0], kind="stable")]  # sorted by x: a chunk's neighbours are a contiguous slice
     far = (x[:, 0] > 2 * h) & (x[:, 0] < L - 2 * h) & (x[:, 1] > 2 * h) & (x[:, 1] < D - 2 * h)
