@@ -76,7 +76,7 @@ def test_equation_of_state_and_its_elastic_energy(device, gamma):
 def test_partition_of_unity(device):
     """Σ_j W_ij V_j for an interior particle of a square lattice (h = 2Δr).
 
-    The exact lattice sum of Wendland C2 at h/Δr = 2 is 1.0012058 (float64, below), so the issue's 1 ± 1e-3 is
+    The exact lattice sum of Wendland C2 at h/Δr = 2 is 1.0012058 (float64, below), so the spec's 1 ± 1e-3 is
     not attainable at this h; we check the kernel against the exact sum to 1e-6 and the deviation from 1 to
     1.5e-3 (docs/validation.md).
     """

@@ -65,7 +65,7 @@ def test_hydrostatic_rest(device, case_file):
     H, g, rho0 = case.fluid.fill_height, case.properties.g, case.properties.rho0
     pb = _bottom_pressure(sol, st, m)
     assert abs(pb - rho0 * g * H) < 0.01 * rho0 * g * H
-    # The issue's bound, max |u| < 0.5 % √(gH), on every particle over the whole run (the series maximum) and on
+    # The bound, max |u| < 0.5 % √(gH), on every particle over the whole run (the series maximum) and on
     # the interior (fs = 0) sampled every 100 steps (with β = 1/2 both fail: 2.6 % at 0.45 s).
     # The hydrostatic case settles the lattice for 0.2 s before t = 0 (run.settle_time, warpsph/settle.py: without
     # it the free surface's start-up transient reaches 2.4 %) and caps the shifting at β = 1/16 of the velocity
@@ -274,7 +274,7 @@ def test_heave_with_shifting_stays_a_fluid(heave_case):
     steady rate (−3.09 ΔP over 1–4 T at this coarse N, within the same physical bounds as above). The closure bound
     is 1.5e-3 ΔE over the 4 T (measured 7.5e-4): the shifting power is larger now that the shifting moves mass, and
     ε (the RK4 quadrature error of the budget, not a round-off) grows with it; per period it stays under the
-    issue's 1e-3 ΔE. E_B is not bounded here: at N = 12 it ends at +0.8 ΔE, at N = 25 at −0.70 ΔE (docs)."""
+    spec's 1e-3 ΔE. E_B is not bounded here: at N = 12 it ends at +0.8 ΔE, at N = 25 at −0.70 ΔE (docs)."""
     covered, fill, e_b, eps, rate = _coherence_run(heave_case)
     assert eps < 1.5e-3
     assert covered < 0.85 and fill > 0.9
