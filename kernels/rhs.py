@@ -296,7 +296,7 @@ def rhs_finish(
         # the ALE terms of (33) in their continuum value: −ρ div δu + div(ρδu) = δu·∇ρ for continuity and
         # div(ρu⊗δu) − ρu div δu = ρ(δu·∇)u + u(δu·∇ρ) for momentum, with the renormalised ⟨∇ρ⟩^L and ∇u of
         # pass 1. Unlike the pair sums they carry no spurious source where the support is truncated
-        # (free surface, thin jets), which is what made P(δu) positive there (docs/walls.md)
+        # (free surface, thin jets), which is what made P(δu) positive there (docs/continuity.md)
         cds += wp.dot(dsi, gri)
         mds += rhoi * (grad_u[i] * dsi) + wp.dot(dsi, gri) * ui
     a_ct = wp.vec2(0.0, 0.0)

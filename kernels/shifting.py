@@ -4,7 +4,7 @@
     λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
     then the cap  |δu_i| ≤ β max_{j∈F} |u_ij|, β = 1/2 in (37)         (projection first, then cap: spec §2.6)
-                                                   (numerics.shifting_cap; the tank at rest stays still with β = 1/16, docs/walls.md)
+                                                   (numerics.shifting_cap; the tank at rest stays still with β = 1/16, docs/continuity.md)
 Dummy particles have δu = 0; les-sph has no shifting.
 """
 import warp as wp
@@ -32,7 +32,7 @@ def freeze_shift_mask(prm: SPHParams, lam: wp.array(dtype=float), fs: wp.array(d
     """1 where the particle is not shifted: λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full
     support. Decided at the first RK stage with the free-surface flags and frozen for the step, like them: a
     threshold crossed between stages would switch δu on or off inside the step, and the RK4 quadrature of the
-    shifting power is then only first-order accurate there (the closure ε grows with it; docs/walls.md)."""
+    shifting power is then only first-order accurate there (the closure ε grows with it; docs/continuity.md)."""
     i = wp.tid()
     full = 3.14159265 * prm.support * prm.support / (prm.dr * prm.dr)
     off = int(0)

@@ -206,7 +206,7 @@ def test_walls_that_never_pull_let_the_fluid_go_without_feeding_it(heave_case, s
 
 @pytest.mark.slow
 def test_gradient_ale_terms_remove_most_of_the_pair_form_injection(heave_case):
-    """ALE terms of (33) through the first roof impact at N = 16 (0.62 T), docs/walls.md. Measured 2026-12-12:
+    """ALE terms of (33) through the first roof impact at N = 16 (0.62 T), docs/continuity.md. Measured 2026-12-12:
     E_shift = +0.060 ΔE with the printed pair sums, +0.011 ΔE in gradient form, +0.0014 ΔE without ALE terms.
     Checked: the gradient form closes the budget (ε < 1e-4 ΔE), injects at most a third of the pair form and
     under 0.02 ΔE, and keeps every particle inside the wall lines."""

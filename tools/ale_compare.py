@@ -1,4 +1,4 @@
-"""The three forms of the ALE shifting terms through the first roof impact (docs/walls.md).
+"""The three forms of the ALE shifting terms through the first roof impact (docs/continuity.md).
 
     python tools/ale_compare.py [N] [PERIODS]        default N = 16, 0.62 T (the test's case)
 Prints for numerics.ale_terms = none, pair, gradient: E_diss/ΔE at the end, the max and final shifting power work

@@ -1,4 +1,4 @@
-"""Spurious current of the tank at rest over time (docs/walls.md, docs/validation.md; the bound is 0.5 % √(gH)).
+"""Spurious current of the tank at rest over time (docs/continuity.md, docs/validation.md; the bound is 0.5 % √(gH)).
 
     python tools/rest_scan.py [KEY=VALUE ...]      e.g.  python tools/rest_scan.py numerics.shifting=false
 Hydrostatic case, N = 20, 1 s by default (override numerics.N, run.t_end); prints at 0.05 … 1 s the max interior

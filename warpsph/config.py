@@ -411,7 +411,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "sps_CI": _Key(_NONNEG, 0.0066),
         "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/les_sph.md
         "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0),  # h/Δr; ≠ 2 for les-sph only (docs/les_sph.md)
-        "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1),  # γ; 7 (Tait) for les-sph only (docs/walls.md, s. 11)
+        "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1),  # γ; 7 (Tait) for les-sph only (docs/les_sph.md)
         "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
         "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
         "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
