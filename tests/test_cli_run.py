@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from warpsph.cli import main
-from warpsph.io_hdf5 import open_run
+from warpsph.io_hdf5 import RunFileError, open_run
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -117,7 +117,7 @@ def test_sigkill_leaves_readable_file(tmp_path):
             try:
                 with open_run(out) as f:
                     n = f["frames/t"].shape[0]
-            except OSError:
+            except (OSError, RunFileError):  # not yet a complete run file
                 n = 0
             if n >= 3:
                 break

@@ -10,21 +10,33 @@ bit the uninterrupted one.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import signal
 import sys
 import time
+import uuid
 
 import numpy as np
 
 from warpsph.budget import derive_series
+from warpsph.io_hdf5 import OutputLock, OutputWriteError, RunFileError
 
-__all__ = ["Simulation", "SimulationError", "choose_device", "checkpoint_path"]
+__all__ = ["Simulation", "SimulationError", "RunStopped", "choose_device", "checkpoint_path"]
 
 
 class SimulationError(RuntimeError):
-    """A run stopped because its state became invalid (what, where, when in the message)."""
+    """A run stopped because its state became invalid (what, where, when in the message; `t` the time of the
+    first invalid row)."""
+
+    def __init__(self, message, t=float("inf")):
+        super().__init__(message)
+        self.t = float(t)
+
+
+class RunStopped(RuntimeError):
+    """A signal arrived before the first sample was written: nothing to keep, nothing to resume."""
 
 
 def choose_device(request: str = "auto") -> str:
@@ -49,11 +61,28 @@ def checkpoint_path(out_path) -> str:
 
 def _atomic_savez(path, **arrays):
     tmp = path + ".tmp"
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # a full disk or a signal: the previous checkpoint stays, no partial one next to it
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def _arrays_sha256(arrays) -> str:
+    """sha256 over the names, dtypes, shapes and bytes of a checkpoint's arrays (all but "sha256")."""
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        if k == "sha256":
+            continue
+        a = np.ascontiguousarray(arrays[k])
+        h.update(f"{k}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 class _Progress:
@@ -109,11 +138,13 @@ class Simulation:
 
     capture: replay the step as a graph (default on CUDA; on the CPU eager launches are as fast for small N).
     pipeline: overlap the output of one batch of steps with the next batch (default: the environment variable
-    WARPSPH_PIPELINE = on|off if set, else as capture).
+    WARPSPH_PIPELINE = on|off if set, else as capture). lock: an acquired OutputLock of `out` (else run()
+    takes one).
     """
 
     def __init__(self, case, out="run.h5", device="auto", resume=False, quiet=False, capture=None,
-                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None, pipeline=None):
+                 poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None, pipeline=None,
+                 lock=None):
         import warp as wp
 
         wp.config.log_level = wp.LOG_WARNING
@@ -156,6 +187,7 @@ class Simulation:
         self.poll_every = int(poll_every or max(1, min(200, int(by_snap))))
         self.ref = None
         self.resume = resume
+        self.lock = lock
         self._stop_signal = None
 
     # ------------------------------------------------------------------ attrs of the output file
@@ -166,7 +198,7 @@ class Simulation:
 
         c = self.case
         m = self.model
-        return dict(code="warpsph", version=warpsph.__version__, warp_version=wp.__version__, device=self.device,
+        return dict(code="warpsph", run_id=uuid.uuid4().hex, version=warpsph.__version__, warp_version=wp.__version__, device=self.device,
                     units="SI, per metre of span", scheme=c.numerics.scheme, wall=c.numerics.wall, N=c.numerics.N,
                     n_fluid=m.n_fluid, n_boundary=m.n_boundary, T=float(self.period or 0.0),
                     omega=float(c.motion.omega), A=float(c.motion.A), dE=float(c.dE), dP=float(c.dP or 0.0),
@@ -176,14 +208,14 @@ class Simulation:
                     lattice_noise=c.run.lattice_noise, settle_time=c.run.settle_time, motion=c.motion.kind,
                     dP_note="dP = dE/T computed from the case inputs (the paper prints 42.48 W; 42.60 W/m from its inputs)")
 
-    def _due(self, t, step, steps_done, wall0, ck_steps, ck_secs):
+    def _due(self, t, step, wall0, ck_steps, ck_secs):
         """What the loop must do after a poll, in this order: "end" (t_end reached), "signal", "max_steps", "wall"
         (wall-time limit), "checkpoint" (its cadence), or None (go on)."""
         if t >= self.t_end * (1 - 1e-12):
             return "end"
         if self._stop_signal is not None:
             return "signal"
-        if self.max_steps is not None and steps_done >= self.max_steps:
+        if self.max_steps is not None and self.launched >= self.max_steps:
             return "max_steps"
         if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
             return "wall"
@@ -193,44 +225,87 @@ class Simulation:
         return None
 
     def _batch(self):
-        """Launch (or replay) `poll_every` steps; nothing is read back."""
-        for _ in range(self.poll_every):
+        """Launch (or replay) up to `poll_every` steps; nothing is read back. It ends early at a signal, so that a
+        stop waits for one step, not a batch, on any size, and at exactly `max_steps` steps."""
+        n = self.poll_every
+        if self.max_steps is not None:
+            n = min(n, self.max_steps - self.launched)
+        k = 0
+        while k < n and self._stop_signal is None:
             self.solver.step(self.state)
+            k += 1
+        self.launched += k
 
     # ------------------------------------------------------------------ checkpoints
-    def write_checkpoint(self):
+    def write_checkpoint(self, final=False):
+        """The state and the run's identity (run id, step, row and frame counts, sha256 of the rows written), with
+        a sha256 of all that: a resume refuses a corrupt checkpoint and one that does not match the file."""
         s = self.state.to_numpy()
         sol = self.solver
-        _atomic_savez(checkpoint_path(self.out), **{f"state_{k}": v for k, v in s.items()},
-                      rows=np.int64(sol.rows_read), snaps=np.int64(sol.snaps_read),
-                      snap_next=sol.snap_next.numpy(), n_series=np.int64(self.writer.n_series),
-                      n_frames=np.int64(self.writer.n_frames),
+        w = self.writer
+        arrays = {f"state_{k}": v for k, v in s.items()}
+        arrays.update(rows=np.int64(sol.rows_read), snaps=np.int64(sol.snaps_read), snap_next=sol.snap_next.numpy(),
+                      n_series=np.int64(w.n_series), n_frames=np.int64(w.n_frames),
                       ref=np.array([self.ref[k] for k in ("E_K", "E_P", "E_C")]),
-                      case_json=np.array(json.dumps(self.case.to_dict())))
+                      case_json=np.array(json.dumps(self.case.to_dict())), run_id=np.array(w.run_id),
+                      step=np.int64(s["step"][0]), digests=np.array(json.dumps(w.hexdigests())),
+                      wc=np.array([getattr(self, "wc_u", 0.0), getattr(self, "wc_p", 0.0)]),
+                      final=np.int64(final))
+        arrays["sha256"] = np.array(_arrays_sha256(arrays))
+        try:
+            _atomic_savez(checkpoint_path(self.out), **arrays)
+        except OSError as e:
+            raise OutputWriteError(f"writing the checkpoint {checkpoint_path(self.out)!r} failed ({e.strerror}); "
+                                   f"the previous checkpoint is kept: free space and continue with  warpsph run "
+                                   f"--resume {self.out}") from None
         self.last_ckpt_wall = time.time()
         self.last_ckpt_step = int(s["step"][0])
 
-    def _load_checkpoint(self):
-        import warp as wp
-
+    def _read_checkpoint(self):
+        """The checkpoint's arrays, checked against their sha256 and the case; one-line errors."""
         path = checkpoint_path(self.out)
         if not os.path.exists(path):
-            raise FileNotFoundError(f"--resume: no checkpoint {path!r} next to {self.out!r}")
-        ck = np.load(path)
-        saved = json.loads(str(ck["case_json"]))
+            raise RunFileError(f"--resume: no checkpoint {path!r} next to {self.out!r}")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                ck = {k: z[k] for k in z.files}
+        except Exception as e:  # noqa: BLE001 - a truncated, zeroed or foreign file fails in many ways
+            raise RunFileError(f"--resume: the checkpoint {path!r} cannot be read (corrupt or truncated: "
+                               f"{type(e).__name__}); not resumed") from None
+        if "sha256" in ck and str(ck.pop("sha256")) != _arrays_sha256(ck):
+            raise RunFileError(f"--resume: the checkpoint {path!r} is corrupt (sha256 mismatch); not resumed")
+        try:
+            saved = json.loads(str(ck["case_json"]))
+            state = {k[6:]: ck[k] for k in ck if k.startswith("state_")}
+            int(ck["rows"]), int(ck["n_series"]), int(ck["n_frames"]), ck["snap_next"], ck["ref"]
+        except (KeyError, ValueError, TypeError) as e:
+            raise RunFileError(f"--resume: the checkpoint {path!r} is incomplete ({e}); not resumed") from None
+        self._check_case(saved)
+        return ck, state
+
+    def _check_case(self, saved):
         mine = json.loads(json.dumps(self.case.to_dict()))
         saved["run"].pop("periods", None), mine["run"].pop("periods", None)
         saved["run"].pop("t_end", None), mine["run"].pop("t_end", None)
         from warpsph.config import drop_added_defaults
 
         legacy = saved.get("numerics", {}).get("ale_terms")
-        if isinstance(legacy, bool):  # before session 2, ale_terms was a switch: false = "none", true = "pair"
+        if isinstance(legacy, bool):  # ale_terms was once a switch: false = "none", true = "pair"
             saved["numerics"]["ale_terms"] = "pair" if legacy else "none"
         mine = drop_added_defaults(mine, saved)  # keys added to the format after the checkpoint, at their defaults
         if saved != mine:
             raise ValueError("--resume: the case differs from the checkpoint's (only run.periods / run.t_end may "
                              "change on resume)")
-        self.state.load_numpy({k[6:]: ck[k] for k in ck.files if k.startswith("state_")})
+
+    def _load_checkpoint(self):
+        """Load the checkpoint into the state; returns what RunWriter needs to check and reopen the file."""
+        import warp as wp
+
+        ck, state = self._read_checkpoint()
+        try:
+            self.state.load_numpy(state)
+        except Exception as e:  # noqa: BLE001 - arrays of another model
+            raise RunFileError(f"--resume: the checkpoint's state does not fit the case ({e})") from None
         sol = self.solver
         sol.rows_read = int(ck["rows"])
         sol.rows.assign(np.array([sol.rows_read], np.int32))
@@ -238,8 +313,14 @@ class Simulation:
         sol.snap_count.assign(np.array([sol.snaps_read], np.int32))
         sol.snap_next.assign(ck["snap_next"])
         self.ref = dict(zip(("E_K", "E_P", "E_C"), (float(v) for v in ck["ref"])))
+        if "wc" in ck:  # the eq. (4) maxima of the part before the checkpoint
+            self.wc_u, self.wc_p = (float(v) for v in ck["wc"])
         wp.synchronize_device(self.device)
-        return int(ck["n_series"]), int(ck["n_frames"])
+        return dict(n_series=int(ck["n_series"]), n_frames=int(ck["n_frames"]),
+                    run_id=str(ck["run_id"]) if "run_id" in ck else None,
+                    step=int(ck["step"]) if "step" in ck else None,
+                    digests=json.loads(str(ck["digests"])) if "digests" in ck else None,
+                    final=bool(ck["final"]) if "final" in ck else False)
 
     # ------------------------------------------------------------------ polling
     def _poll(self, host=False):
@@ -253,14 +334,23 @@ class Simulation:
             ser = derive_series(rows, self.case.properties.g, self.ref)
             self.writer.append_series(ser)
             self.last_row = {k: float(v[-1]) for k, v in ser.items()}
-            self._check_health(rows)
+        failure = None
+        try:
+            if rows is not None:
+                self._check_health(rows)
+        except SimulationError as e:  # the frames before the failure are samples of a valid state: write them first
+            failure = e
         for snap in sol.read_snapshots(host=host):
+            if failure is not None and snap["t"] >= failure.t:
+                continue
             self.writer.append_frame(snap)
             if self.rerun is not None:
                 self.rerun.log_frame(snap, self.last_row)
         if rows is not None and self.rerun is not None:
             self.rerun.log_series(ser)
         self.writer.flush()
+        if failure is not None:
+            raise failure
         return rows
 
     def _check_health(self, rows):
@@ -280,19 +370,21 @@ class Simulation:
                 idx = np.flatnonzero(nan)
                 where = f"particle {idx[0]}" if idx.size else "the right-hand side"
                 raise SimulationError(f"NaN/Inf in the solution at t = {t:.6g} s{tT}, step {int(rows['step'][k])}:"
-                                      f" {where} ({idx.size} particles non-finite)")
+                                      f" {where} ({idx.size} particles non-finite)", t)
             idx = np.flatnonzero(out)
-            where = (f"particle {idx[0]} at (x, y) = ({x[idx[0], 0]:.6g}, {x[idx[0], 1]:.6g}) m"
-                     if idx.size else "a particle")
+            # the device flags the step where a particle is out; by the poll it may be back inside
+            where = (f"particle {idx[0]} at (x, y) = ({x[idx[0], 0]:.6g}, {x[idx[0], 1]:.6g}) m ({idx.size} outside "
+                     "at the poll)" if idx.size else
+                     "a particle flagged by the device at that step, back inside by the poll")
             raise SimulationError(f"particle outside the tank [0, {c.tank.L}] x [0, {c.tank.D}] m (+ {self.case.numerics.wall_tolerance:g} Δr) at t = {t:.6g} s"
-                                  f"{tT}, step {int(rows['step'][k])}: {where} ({idx.size} outside)")
+                                  f"{tT}, step {int(rows['step'][k])}: {where}", t)
         dtc = c.numerics.cfl_c * self.model.params.h / c.properties.c0
         dts = rows["dt"][rows["dt"] > 0]
         if dts.size and dts.min() < 1e-3 * dtc:
             k = int(np.argmin(np.where(rows["dt"] > 0, rows["dt"], np.inf)))
             raise SimulationError(f"time step collapsed to {dts.min():.3g} s (< 1e-3 x acoustic bound {dtc:.3g} s) at"
                                   f" t = {rows['t'][k]:.6g} s, step {int(rows['step'][k])}, bound "
-                                  f"{['c', 'v', 'a', 'delta', 'fixed'][int(rows['dt_bound'][k])]}")
+                                  f"{['c', 'v', 'a', 'delta', 'fixed'][int(rows['dt_bound'][k])]}", rows["t"][k])
         # weak compressibility (4): report, do not stop
         umax = float(rows["u_max"].max())
         pmax = float(max(rows["p_max"].max(), rows["neg_p_max"].max()))
@@ -304,112 +396,150 @@ class Simulation:
         self._stop_signal = signum
 
     def run(self):
-        import warp as wp
-
-        c = self.case
-        resume_counts = self._load_checkpoint() if self.resume else None
-        if not self.resume and os.path.exists(checkpoint_path(self.out)):
-            os.remove(checkpoint_path(self.out))
-        if not self.resume:  # a resumed run continues from its checkpoint, which was settled when it started
-            from warpsph.settle import settle
-
-            settle(self.model, self.state, log=None if self.quiet else (lambda s: print(s, file=sys.stderr)))
-        from warpsph.io_hdf5 import RunWriter
-
-        self.writer = RunWriter(self.out, self.model, c.to_dict(), c.output.fields, self._attrs(), resume_counts)
-        if self.rerun is not None:
-            self.rerun.start(self.model, c)
-        self.last_row = {}
+        """Run (or resume) to t_end under the output's lock (OutputLock; the CLI takes it before building the
+        model and passes it as ``lock``)."""
+        lock = self.lock or OutputLock(self.out).acquire()
         old = {s: signal.signal(s, self._handle_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         for s in old:  # restart interrupted system calls: HDF5 does not retry a write that fails with EINTR
             signal.siginterrupt(s, False)
+        try:
+            return self._run()
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+            if lock is not self.lock:
+                lock.release()
+
+    def _summary(self, status, reason, steps, wall0):
+        counts = self.state.bound_counts.numpy()
+        tot = max(1, int(counts[:4].sum()))
+        return {"status": status, "reason": reason, "out": self.out, "steps": steps,
+                "wall_s": time.time() - wall0,
+                "dt_bound_fraction": {n: float(counts[k]) / tot for k, n in enumerate(["c", "v", "a", "delta"])},
+                "wc_u_max": float(getattr(self, "wc_u", 0.0)), "wc_p_max": float(getattr(self, "wc_p", 0.0))}
+
+    def _start(self):
+        """Load the checkpoint (resume) or settle the lattice; then open the file. Returns False where a resumed
+        run has nothing left to do (it reached t_end already)."""
+        c = self.case
+        resume = self._load_checkpoint() if self.resume else None
+        if resume is not None and float(self.state.t.numpy()[0]) >= self.t_end * (1 - 1e-12):
+            return False
+        if resume is not None and resume["final"]:  # extended: the final row at the old t_end is the next step's
+            resume["keep_series"] = resume["n_series"] - 1
+            self.solver.rows_read -= 1
+            self.solver.rows.assign(np.array([self.solver.rows_read], np.int32))
+        if not self.resume:
+            if os.path.exists(checkpoint_path(self.out)):
+                os.remove(checkpoint_path(self.out))
+            from warpsph.settle import settle  # a resumed run continues from its settled checkpoint
+
+            settle(self.model, self.state, log=None if self.quiet else (lambda s: print(s, file=sys.stderr)))
+        if self._stop_signal is not None:
+            raise RunStopped(f"stopped by {signal.Signals(self._stop_signal).name} before the first sample; "
+                             f"nothing was written to {self.out!r}")
+        from warpsph.io_hdf5 import RunWriter
+
+        self.writer = RunWriter(self.out, self.model, c.to_dict(), c.output.fields, self._attrs(), resume)
+        if self.rerun is not None:
+            self.rerun.start(self.model, c)
+        return True
+
+    def _run(self):
+        wall0 = time.time()
+        step0 = int(self.state.step.numpy()[0])
+        if not self._start():
+            t = float(self.state.t.numpy()[0])
+            return self._summary("complete", f"already complete at t = {t:.6g} s (t_end = {self.t_end:.6g} s); "
+                                 "nothing to run (extend with --t-end or --periods)", 0, wall0)
+        step0 = int(self.state.step.numpy()[0])
         status, reason = "failed", "unknown"
         prog = _Progress(self.t_end, self.period, self.quiet)
-        steps_done = 0
-        self.last_ckpt_wall = time.time()
-        self.last_ckpt_step = int(self.state.step.numpy()[0])
-        ck_steps = c.output.checkpoint_every_steps
-        ck_secs = c.output.checkpoint_every_seconds
-        wall0 = time.time()
         try:
-            with wp.ScopedDevice(self.device):
-                if self.capture:
-                    self.solver.capture(self.state)
-                sol, batch = self.solver, self._batch
-                t_known = float(self.state.t.numpy()[0])  # the start time, read before anything is queued
-                batch()
-                steps_done += self.poll_every
-                pending = sol.copy_to_host(self.state)
-                while True:
-                    # pipelined: the next batch runs while this one's output is written — not past max_steps, and
-                    # not where this batch and the next could reach t_end, so that the steps after t_end (no-ops)
-                    # are those of the plain loop and the final row is its own
-                    ahead = (self.pipeline and (self.max_steps is None or steps_done < self.max_steps)
-                             and t_known + 2 * self.poll_every * self.dt_max < self.t_end * (1 - 1e-12))
-                    if ahead:
-                        batch()
-                        steps_done += self.poll_every
-                    sol.wait_host(pending)
-                    self._poll(host=True)
-                    t, step = sol.host_clock()
-                    t_known = t
-                    due = self._due(t, step, steps_done, wall0, ck_steps, ck_secs)
-                    if due and ahead:  # collect the batch in flight, so that the state is the one written
-                        sol.wait_host(sol.copy_to_host(self.state))
-                        self._poll(host=True)
-                        t, step = sol.host_clock()
-                        ahead = False
-                        due = self._due(t, step, steps_done, wall0, ck_steps, ck_secs)
-                    prog.update(t, steps_done, self.last_row.get("dt_bound", 0))
-                    if due == "end":
-                        break
-                    if due == "checkpoint":
-                        self.write_checkpoint()
-                    elif due:
-                        self.write_checkpoint()
-                        if due == "signal":
-                            reason = f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
-                        elif due == "max_steps":
-                            reason = f"stopped after {steps_done} steps (max_steps)"
-                        else:
-                            reason = f"wall-time limit {self.wall_limit} s reached"
-                        status = "interrupted"
-                        break
-                    if not ahead:
-                        batch()
-                        steps_done += self.poll_every
-                    pending = sol.copy_to_host(self.state)
-                if status == "failed" and reason == "unknown":
-                    # final sample at t_end (the last row recorded was at the start of the last step)
-                    self.solver.evaluate(self.state)
-                    self._poll()
-                    self.write_checkpoint()
-                    status, reason = "complete", ""
+            status, reason = self._loop(prog, wall0)
         except SimulationError as e:
             status, reason = "failed", str(e)
+            raise
+        except OutputWriteError:
+            status = None  # the file is detached: nothing more is written into it
             raise
         except BaseException as e:  # noqa: BLE001 - record why, keep what is written, re-raise
             status, reason = "failed", f"{type(e).__name__}: {e}"
             raise
         finally:
             prog.close()
-            for s, h in old.items():
-                signal.signal(s, h)
-            try:
+            self._close(status, reason)
+        self.status = status
+        self.reason = reason
+        return self._summary(status, reason, int(self.state.step.numpy()[0]) - step0, wall0)
+
+    def _close(self, status, reason):
+        c = self.case
+        try:
+            if status is not None and self.writer.f is not None:
                 self.writer.set_attrs(dt_bound_counts=self.state.bound_counts.numpy().astype(np.int64),
                                       wc_u_max=float(getattr(self, "wc_u", 0.0)),
                                       wc_p_max=float(getattr(self, "wc_p", 0.0)),
                                       wc_u_limit=c.properties.c0 / 10.0,
                                       wc_p_limit=c.properties.rho0 * c.properties.c0**2 / 100.0)
-            finally:
-                self.writer.close(status, reason)
-                if self.rerun is not None:
-                    self.rerun.close()
-        self.status = status
-        self.reason = reason
-        counts = self.state.bound_counts.numpy()
-        tot = max(1, int(counts[:4].sum()))
-        return {"status": status, "reason": reason, "out": self.out, "steps": steps_done,
-                "wall_s": time.time() - wall0,
-                "dt_bound_fraction": {n: float(counts[k]) / tot for k, n in enumerate(["c", "v", "a", "delta"])},
-                "wc_u_max": float(getattr(self, "wc_u", 0.0)), "wc_p_max": float(getattr(self, "wc_p", 0.0))}
+        finally:
+            self.writer.close(status, reason)
+            if self.rerun is not None:
+                self.rerun.close()
+
+    def _loop(self, prog, wall0):
+        """The step loop (plain or pipelined); returns (status, reason)."""
+        import warp as wp
+
+        c = self.case
+        self.last_row = {}
+        self.launched = 0
+        self.last_ckpt_wall = time.time()
+        self.last_ckpt_step = int(self.state.step.numpy()[0])
+        ck_steps = c.output.checkpoint_every_steps
+        ck_secs = c.output.checkpoint_every_seconds
+        with wp.ScopedDevice(self.device):
+            if self.capture:
+                self.solver.capture(self.state)
+            sol, batch = self.solver, self._batch
+            t_known = float(self.state.t.numpy()[0])  # the start time, read before anything is queued
+            batch()
+            pending = sol.copy_to_host(self.state)
+            while True:
+                # pipelined: the next batch runs while this one's output is written — not past max_steps, and
+                # not where this batch and the next could reach t_end, so that the steps after t_end (no-ops)
+                # are those of the plain loop and the final row is its own
+                ahead = (self.pipeline and (self.max_steps is None or self.launched < self.max_steps)
+                         and t_known + 2 * self.poll_every * self.dt_max < self.t_end * (1 - 1e-12))
+                if ahead:
+                    batch()
+                sol.wait_host(pending)
+                self._poll(host=True)
+                t, step = sol.host_clock()
+                t_known = t
+                due = self._due(t, step, wall0, ck_steps, ck_secs)
+                if due and ahead:  # collect the batch in flight, so that the state is the one written
+                    sol.wait_host(sol.copy_to_host(self.state))
+                    self._poll(host=True)
+                    t, step = sol.host_clock()
+                    ahead = False
+                    due = self._due(t, step, wall0, ck_steps, ck_secs)
+                prog.update(t, self.launched, self.last_row.get("dt_bound", 0))
+                if due == "end":
+                    break
+                if due:
+                    self.write_checkpoint()  # on its cadence, or before a stop
+                if due == "signal":
+                    return "interrupted", f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
+                if due == "max_steps":
+                    return "interrupted", f"stopped after {self.launched} steps (max_steps)"
+                if due == "wall":
+                    return "interrupted", f"wall-time limit {self.wall_limit} s reached"
+                if not ahead:
+                    batch()
+                pending = sol.copy_to_host(self.state)
+            # final sample at t_end (the last row recorded was at the start of the last step)
+            self.solver.evaluate(self.state)
+            self._poll()
+            self.write_checkpoint(final=True)
+        return "complete", ""
