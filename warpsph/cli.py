@@ -39,61 +39,141 @@ def _load(args):
     return load_case(_resolve_case(args.case), overrides=ov)
 
 
-def cmd_run(args):
+# exit codes (README, docs/output.md)
+EXIT_COMPLETE, EXIT_FAILED, EXIT_USAGE, EXIT_RESUMABLE, EXIT_SIGNAL = 0, 1, 2, 3, 130
+
+
+class UsageError(ValueError):
+    """A command line that cannot be run as given (exit 2)."""
+
+
+def _check_run_args(args):
+    if args.periods is not None and args.t_end is not None:
+        raise UsageError("warpsph run: give --periods or --t-end, not both")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise UsageError(f"warpsph run: --max-steps {args.max_steps}: must be >= 1")
     if args.resume:
-        from warpsph.io_hdf5 import open_run
-        from warpsph.config import case_from_dict
+        given = [o for o, v in (("CASE", args.case), ("--N", args.N), ("--out", args.out),
+                                ("--overwrite", args.overwrite or None)) if v not in (None, False)]
+        if given:
+            raise UsageError(f"warpsph run --resume: {', '.join(given)} cannot be used with --resume (the case and "
+                             "the output are the run file's; only --periods, --t-end and --set run.* may change)")
+    elif not args.case:
+        raise UsageError("warpsph run: give a CASE file (or --resume RUN.h5)")
+    if isinstance(args.rerun, str):
+        from warpsph.io_hdf5 import check_output_path
 
+        try:
+            check_output_path(args.rerun)
+        except ValueError as e:
+            raise UsageError(f"--rerun: {e}") from None
+
+
+def _resume_case(args):
+    import json
+
+    from warpsph.config import case_from_dict, parse_overrides
+    from warpsph.io_hdf5 import open_run
+
+    with open_run(args.resume) as f:
+        cdict = json.loads(f["case_json"][()])
+    ov = parse_overrides(args.set or [])
+    if args.periods is not None:
+        ov["run.periods"], ov["run.t_end"] = args.periods, None
+    if args.t_end is not None:
+        ov["run.t_end"], ov["run.periods"] = args.t_end, None
+    return case_from_dict(cdict, overrides=ov)
+
+
+def _warn_cpu_time(sim, quiet):
+    """A CPU run whose lower-bound estimate exceeds an hour gets a warning before it starts (it stops on SIGINT
+    or SIGTERM within one step, and resumes)."""
+    if not sim.device.startswith("cpu"):
+        return
+    n = sim.model.n_fluid + sim.model.n_boundary
+    steps = sim.t_end / max(sim.dt_max, 1e-30)  # at least: no step is longer than the acoustic bound
+    hours = steps * n * CPU_S_PER_PARTICLE_STEP / 3600.0
+    if hours > 1.0:
+        print(f"warpsph: warning: on the CPU this run needs about {hours:.3g} h or more ({n} particles, >= "
+              f"{steps:.3g} steps); consider a GPU or a smaller N", file=sys.stderr)
+
+
+# seconds per particle and step of one CPU core, the order measured at N = 16 (tiny runs); a lower bound
+CPU_S_PER_PARTICLE_STEP = 2e-6
+
+
+def cmd_run(args):
+    _check_run_args(args)
+    from warpsph.io_hdf5 import OutputLock, check_output_path
+
+    if args.resume:
         out = args.resume
-        with open_run(out) as f:
-            cdict = json.loads(f["case_json"][()])
-        from warpsph.config import parse_overrides
-
-        ov = parse_overrides(args.set or [])
-        if args.periods is not None:
-            ov["run.periods"], ov["run.t_end"] = args.periods, None
-        if args.t_end is not None:
-            ov["run.t_end"], ov["run.periods"] = args.t_end, None
-        case = case_from_dict(cdict, overrides=ov)
+        case = _resume_case(args)
     else:
-        if not args.case:
-            raise SystemExit("warpsph run: give a CASE file (or --resume RUN.h5)")
         case = _load(args)
         out = args.out or f"{case.name}_N{case.numerics.N}.h5"
-        if os.path.exists(out) and not args.overwrite:
-            raise SystemExit(f"warpsph run: output {out!r} exists; use --overwrite, another --out, or --resume {out}")
+    check_output_path(out)
+    lock = OutputLock(out).acquire()  # before the exists check: a second writer is refused, not raced
+    try:
+        if not args.resume and os.path.exists(out) and not args.overwrite:
+            raise UsageError(f"warpsph run: output {out!r} exists; use --overwrite, another --out, or --resume {out}")
+        return _run(args, case, out, lock)
+    finally:
+        lock.release()
+
+
+def _run(args, case, out, lock):
+    from warpsph.io_hdf5 import OutputWriteError
+    from warpsph.simulation import RunStopped, Simulation, SimulationError, checkpoint_path
+
     rr = None
     if args.rerun is not False:
         from warpsph.replay import RerunLogger
 
         rr = RerunLogger(path=args.rerun if isinstance(args.rerun, str) else None, field=args.rerun_field)
-    from warpsph.simulation import Simulation
-
     sim = Simulation(case, out=out, device=args.device or "auto", resume=bool(args.resume), quiet=args.quiet,
                      capture=None if args.capture is None else args.capture == "on", rerun=rr,
-                     max_steps=args.max_steps, pipeline=None if args.pipeline is None else args.pipeline == "on")
+                     max_steps=args.max_steps, pipeline=None if args.pipeline is None else args.pipeline == "on",
+                     lock=lock)
+    _warn_cpu_time(sim, args.quiet)
     if not args.quiet:
         m = sim.model
         print(f"warpsph: case {case.name!r}, N = {case.numerics.N}, {m.n_fluid} fluid + {m.n_boundary} wall particles,"
               f" scheme {case.numerics.scheme}, device {sim.device}, t_end = {sim.t_end:.6g} s -> {out}",
               file=sys.stderr)
-    from warpsph.simulation import SimulationError
-
     try:
         res = sim.run()
     except SimulationError as e:
         print(f"warpsph: run failed: {e}\nwarpsph: every sample up to the failure is in {os.path.abspath(out)}"
               f" (status 'failed'); the last checkpoint, if any, is {out}.ckpt.npz", file=sys.stderr)
-        return 1
-    if not args.json:
+        return EXIT_FAILED
+    except OutputWriteError as e:
+        if os.path.exists(checkpoint_path(out)):
+            print(f"warpsph: stopped: {e}", file=sys.stderr)
+            return EXIT_RESUMABLE
+        print(f"warpsph: stopped: {str(e).split(';')[0]}; no checkpoint was written yet: free space and start "
+              "again with --overwrite", file=sys.stderr)
+        return EXIT_FAILED
+    except RunStopped as e:
+        print(f"warpsph: {e}", file=sys.stderr)
+        return EXIT_SIGNAL
+    _report(args, case, res, out)
+    return {"complete": EXIT_COMPLETE, "interrupted": EXIT_RESUMABLE}.get(res["status"], EXIT_FAILED)
+
+
+def _report(args, case, res, out):
+    if args.json:
+        print(json.dumps(res))
+        return
+    if res["steps"] or res["status"] != "complete":
         c0, rho0 = case.properties.c0, case.properties.rho0
         ulim, plim = c0 / 10.0, rho0 * c0 * c0 / 100.0
         ok = res["wc_u_max"] <= ulim and res["wc_p_max"] <= plim
         print(f"warpsph: weak compressibility (eq. 4): max tank-frame speed {res['wc_u_max']:.3g} m/s (limit {ulim:.3g}),"
               f" max |p| {res['wc_p_max']:.4g} Pa (limit {plim:.4g}): {'within' if ok else 'EXCEEDED'}")
-    print(json.dumps(res) if args.json else f"warpsph: {res['status']} ({res['steps']} steps, {res['wall_s']:.1f} s); "
-          f"output in {os.path.abspath(out)}")
-    return 0 if res["status"] in ("complete", "interrupted") else 1
+    more = f"; {res['reason']}" if res["reason"] else ""
+    print(f"warpsph: {res['status']} ({res['steps']} steps, {res['wall_s']:.1f} s){more}; output in "
+          f"{os.path.abspath(out)}")
 
 
 def cmd_analyze(args):
@@ -110,7 +190,7 @@ def cmd_ballistic(args):
     case = _load(args)
     m = case.motion
     if m.kind != "harmonic":
-        raise SystemExit(f"warpsph ballistic: motion.kind = {m.kind!r}: the 1D model needs a harmonic heave")
+        raise UsageError(f"warpsph ballistic: motion.kind = {m.kind!r}: the 1D model needs a harmonic heave")
     T = m.period
     t_end = (args.periods or 4.0) * T
     H, D, L, rho0 = case.fluid.fill_height, case.tank.D, case.tank.L, case.properties.rho0
@@ -173,6 +253,7 @@ def build_parser():
 
 
 def main(argv=None):
+    """Run a command; every input or environment error ends in one line on stderr and its exit code."""
     from warpsph.config import CaseError
 
     args = build_parser().parse_args(argv)
@@ -180,10 +261,21 @@ def main(argv=None):
         return args.func(args)
     except CaseError as e:
         print(f"warpsph: invalid case: {e}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except (FileNotFoundError, ValueError) as e:
         print(f"warpsph: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("warpsph: interrupted before the run started; nothing was written", file=sys.stderr)
+        return EXIT_SIGNAL
+    except BrokenPipeError:  # e.g. `warpsph analyze F | head -1`: the reader is gone, which is no error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_COMPLETE
+    except OSError as e:  # the environment: permissions, a vanished file, an unreadable HDF5 file
+        what = f"{e.filename!r}: " if getattr(e, "filename", None) else ""
+        print(f"warpsph: error: {what}{e.strerror or str(e).splitlines()[0]}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

@@ -434,7 +434,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "t_end": _Key(_POS, None, "s", optional=True),
         "device": _Key(_Str("'auto', 'cpu', 'cuda' or 'cuda:K' (K an integer >= 0)",
                             r"auto|cpu|cuda|cuda:\d+"), "auto"),
-        "seed": _Key(_Num(integer=True, ge=0), 0),
+        "seed": _Key(_Num(integer=True, ge=0, le=2**63 - 1), 0),  # stored as an HDF5 int64 attribute
         "lattice_noise": _Key(_Num(ge=0.0, le=0.2), 0.0, "dr"),
         "settle_time": _Key(_NONNEG, 0.0, "s"),  # warpsph/settle.py
     },
@@ -957,6 +957,8 @@ def _read_table_csv(path: str, fname: str) -> tuple:
             lines = fh.read().splitlines()
     except OSError as e:
         raise bad(f"cannot read: {e.strerror or e}")
+    except UnicodeDecodeError as e:
+        raise bad(f"not UTF-8 text (byte {e.start}: {e.reason})")
     rows = [ln.strip() for ln in lines]
     rows = [ln for ln in rows if ln and not ln.startswith("#")]
     if not rows:
@@ -1068,6 +1070,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
     if "run.periods" in given and "run.t_end" in given:
         errors.append(_alt_err("run.t_end", run["t_end"], "run.periods", run["periods"]))
         bad.add("run.t_end")
+    elif not ok("run.t_end", "run.periods"):
+        pass  # already reported (e.g. t_end = -1, nan, inf); its value is not there to use
     elif run["t_end"] is not None:
         run["periods"] = None  # t_end wins; keeps to_dict() round-trippable
 
@@ -1264,6 +1268,9 @@ def load_case(path: str | os.PathLike, overrides: Optional[Mapping[str, Any]] = 
     except tomllib.TOMLDecodeError as e:
         raise CaseError(f"case file {path!r}: TOML syntax error: {e}", "file", path,
                         "valid TOML")
+    except UnicodeDecodeError as e:
+        raise CaseError(f"case file {path!r}: not UTF-8 text (byte {e.start}: {e.reason})", "file", path,
+                        "a UTF-8 TOML file")
     ap = os.path.abspath(path)
     stem = os.path.splitext(os.path.basename(path))[0]
     return case_from_dict(data, overrides=overrides, base_dir=os.path.dirname(ap),
