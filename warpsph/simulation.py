@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import signal
 import sys
@@ -53,6 +54,34 @@ def choose_device(request: str = "auto") -> str:
         if k >= ncuda:
             raise ValueError(f"run.device = {request!r}: only {ncuda} CUDA device(s) available; use 'cpu' or 'auto'")
     return request
+
+
+def memory_estimate(case) -> float:
+    """A lower bound of the bytes a run allocates: the lattice laid over the whole tank (x and y, float64, at
+    Δr; warpsph.model.lattice), the neighbour grid's cell ranges (8 B a cell, cells one support wide; the
+    solver's are as wide or narrower) and about 1 kB per fluid or dummy particle."""
+    dr, h, L, D = case.dr, case.h, case.tank.L, case.tank.D
+    cells = (math.ceil(L / (2 * h)) + 6) * (math.ceil(D / (2 * h)) + 6)
+    n = case.n_fluid_estimate + case.numerics.boundary_layers * (L + 2 * D) / dr
+    return 16.0 * (L / dr + 1) * (D / dr + 1) + 8.0 * cells + 1000.0 * n
+
+
+def device_memory(device) -> float:
+    import warp as wp
+
+    if device.startswith("cuda"):
+        return float(wp.get_device(device).total_memory)
+    return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
+def check_memory(case, device):
+    """Refuse (ValueError, one line) a case whose estimate exceeds the device's memory, before allocating it."""
+    need, have = memory_estimate(case), device_memory(device)
+    if need > have:
+        raise ValueError(f"the case needs at least {need / 2**30:.3g} GiB on {device} (dr = {case.dr:.3g} m: "
+                         f"{case.n_fluid_estimate:.3g} fluid particles and a neighbour grid over the "
+                         f"{case.tank.L:g} x {case.tank.D:g} m tank), more than its {have / 2**30:.3g} GiB; "
+                         "use a smaller numerics.N or a larger fluid region")
 
 
 def checkpoint_path(out_path) -> str:
@@ -159,6 +188,7 @@ class Simulation:
         from warpsph.solver import SolverDeltaLES
         from warpsph.state import State
 
+        check_memory(case, self.device)
         with wp.ScopedDevice(self.device):
             self.model = build_model(case, self.device)
             self.state = State(self.model)
