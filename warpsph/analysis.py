@@ -720,14 +720,12 @@ def _decode(v):
 
 
 def _open_h5(path):
-    import h5py
+    from warpsph.io_hdf5 import RunFileError, open_run
+
     try:
-        return h5py.File(path, "r", swmr=True)
-    except Exception:
-        try:
-            return h5py.File(path, "r")
-        except Exception as exc:  # pragma: no cover - corrupt file
-            raise AnalysisError(f"cannot open HDF5 file {path!r}: {exc}") from exc
+        return open_run(path)
+    except RunFileError as exc:
+        raise AnalysisError(str(exc)) from None
 
 
 def _read_run(path):
@@ -1053,8 +1051,8 @@ def analyze_file(path, t_split=None, json: bool = False, t_start=0.0,
             fr[name] = float(np.mean(codes == c)) if codes.size else float("nan")
         other = float(np.mean(~np.isin(codes, list(DT_BOUND_NAMES)))) if codes.size else 0.0
         dtb = {"fractions": fr, "other": other}
-        if "dt" in S:
-            dts = S["dt"]
+        if "dt" in S and np.any(S["dt"] > 0):
+            dts = S["dt"][S["dt"] > 0]  # the final row (the state at t_end, no step after it) records dt = 0
             dtb.update(dt_min=float(np.nanmin(dts)), dt_max=float(np.nanmax(dts)),
                        dt_mean=float(np.nanmean(dts)))
     else:

@@ -75,14 +75,23 @@ def _resume_case(args):
     from warpsph.config import case_from_dict, parse_overrides
     from warpsph.io_hdf5 import open_run
 
-    with open_run(args.resume) as f:
-        cdict = json.loads(f["case_json"][()])
+    from warpsph.config import CaseError
+    from warpsph.io_hdf5 import RunFileError
+
     ov = parse_overrides(args.set or [])
     if args.periods is not None:
         ov["run.periods"], ov["run.t_end"] = args.periods, None
     if args.t_end is not None:
         ov["run.t_end"], ov["run.periods"] = args.t_end, None
-    return case_from_dict(cdict, overrides=ov)
+    with open_run(args.resume) as f:
+        try:
+            cdict = json.loads(f["case_json"][()])
+            case_from_dict(cdict)
+        except (OSError, ValueError, KeyError) as e:  # CaseError included: the file's case, not the user's input
+            why = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise RunFileError(f"{args.resume!r}: the case stored in the file cannot be used (corrupt file?): "
+                               f"{why}") from None
+    return case_from_dict(cdict, overrides=ov)  # a bad --set is the user's: reported as an invalid case
 
 
 def _warn_cpu_time(sim, quiet):

@@ -60,10 +60,17 @@ def open_run(path):
     try:
         if not h5py.is_hdf5(path):
             raise RunFileError(f"{path!r}: not an HDF5 file (a warpsph run file is)")
+        eof, size = _superblock_eof(path), os.path.getsize(path)
+        if eof is not None and size < eof:  # an SWMR read beyond the end retries for minutes: refuse at once
+            raise RunFileError(f"{path!r}: truncated ({size} of the {eof} bytes its superblock records): an "
+                               "incomplete copy, or a run stopped by a full disk (then warpsph run --resume "
+                               "repairs it)")
         try:
-            f = h5py.File(path, "r", swmr=True)
-        except OSError:
-            f = h5py.File(path, "r")
+            f = h5py.File(path, "r")  # checks what an SWMR open does not
+        except OSError as e:
+            if "already open for write" not in str(e):
+                raise
+            f = h5py.File(path, "r", swmr=True)  # a live writer, or one that was killed
     except OSError as e:
         raise RunFileError(f"{path!r}: cannot be read as HDF5 (truncated or corrupt?): {_h5_reason(e)}") from None
     if f.attrs.get("code") != "warpsph" or "series" not in f or "case_json" not in f:
@@ -171,6 +178,17 @@ def _lookup3(data: bytes, initval: int = 0) -> int:
     return c
 
 
+def _superblock_eof(path):
+    """The end-of-file address a v2/v3 superblock records (None for other superblocks or a bad checksum)."""
+    with open(path, "rb") as fh:
+        sb = fh.read(48)
+    if len(sb) < 48 or sb[8] not in (2, 3) or sb[9] != 8:
+        return None
+    if struct.unpack_from("<I", sb, _SB_SUM)[0] != _lookup3(sb[:_SB_SUM]):
+        return None
+    return struct.unpack_from("<Q", sb, _SB_EOF)[0]
+
+
 def clear_open_flags(path) -> bool:
     """What ``h5clear -s --increment`` does, for a file whose writer died (SIGKILL, disk full): clear the
     superblock's "open for write / SWMR write" flags and, where the last flush did not reach the disk, extend the
@@ -266,8 +284,9 @@ class RunWriter:
 
     def _reopen(self, ck):
         p = self.path
+        if h5py.is_hdf5(p):
+            clear_open_flags(p)  # a writer killed or stopped by a full disk (the caller holds the lock)
         open_run(p).close()  # a file that is not a readable run file gets its one-line message
-        clear_open_flags(p)
         try:
             f = h5py.File(p, "a", libver="latest")
         except OSError as e:

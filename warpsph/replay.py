@@ -332,6 +332,10 @@ def replay_file(h5_path, out=None, spawn=False, field="muT_mu", inertial=False, 
         s = f.get("series")
         sd = {k: s[k] for k in s} if s is not None else {}
         nser = min([d.shape[0] for d in sd.values()], default=0)
+        if nser == 0 and nfr == 0:
+            from warpsph.io_hdf5 import RunFileError
+
+            raise RunFileError(f"{h5_path!r}: no series row and no frame written yet; nothing to replay")
         ser = {k: d[:nser] for k, d in sd.items()}
         need = ("x", "u") if field == "speed" else ("x", field)
         # colour range from the percentiles of (up to 20) sampled frames

@@ -452,6 +452,9 @@ class Simulation:
         """Load the checkpoint (resume) or settle the lattice; then open the file. Returns False where a resumed
         run has nothing left to do (it reached t_end already)."""
         c = self.case
+        # SIGTERM's default while a resume reads the file: HDF5 may spend long in C on a corrupt one, where a
+        # Python handler cannot run; nothing is written before the writer opens the file
+        term = signal.signal(signal.SIGTERM, signal.SIG_DFL) if self.resume else None
         resume = self._load_checkpoint() if self.resume else None
         if resume is not None and float(self.state.t.numpy()[0]) >= self.t_end * (1 - 1e-12):
             return False
@@ -471,6 +474,8 @@ class Simulation:
         from warpsph.io_hdf5 import RunWriter
 
         self.writer = RunWriter(self.out, self.model, c.to_dict(), c.output.fields, self._attrs(), resume)
+        if term is not None:
+            signal.signal(signal.SIGTERM, term)
         if self.rerun is not None:
             self.rerun.start(self.model, c)
         return True
