@@ -47,7 +47,7 @@ def test_resume_is_bitwise_identical(tmp_path):
     ro = ["--set", "numerics.reorder_every=7"]
     assert main(_small(["--periods", "0.6", "--out", str(a)] + ro)) == 0
     # b: stop after 300 steps (checkpoint), then resume to the same end
-    assert main(_small(["--periods", "0.6", "--out", str(b), "--max-steps", "300"] + ro)) == 0
+    assert main(_small(["--periods", "0.6", "--out", str(b), "--max-steps", "300"] + ro)) == 3  # stopped, resumable
     _, _, attrs = _series(b)
     assert attrs["status"] == "interrupted"
     assert main(["run", "--resume", str(b), "--quiet"]) == 0
@@ -76,7 +76,7 @@ def test_pipelined_loop_writes_the_same_run(tmp_path):
     # not happen (kernels/reorder.py), or the final sample would differ at round-off
     ro = ["--set", "numerics.reorder_every=7"]
     assert main(_small(["--periods", "0.3", "--out", str(a), "--pipeline", "off"] + ro)) == 0
-    assert main(_small(["--periods", "0.3", "--out", str(b), "--pipeline", "on", "--max-steps", "150"] + ro)) == 0
+    assert main(_small(["--periods", "0.3", "--out", str(b), "--pipeline", "on", "--max-steps", "150"] + ro)) == 3
     assert _series(b)[2]["status"] == "interrupted"
     assert main(["run", "--resume", str(b), "--quiet", "--pipeline", "on"]) == 0
     sa, fa, at_a = _series(a)

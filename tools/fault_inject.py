@@ -95,7 +95,7 @@ def trial(kind, N, d, ref, size, rng):
             return "other: no checkpoint before the kill" if p.returncode != -9 else "skip"
         return resume_until_done(out, ref)
     if kind == "diskfull":
-        lim = int(size * rng.uniform(0.3, 0.95))
+        lim = int(rng.uniform(*size))  # between the file of the first checkpoint and the whole file
 
         def pre():
             signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
@@ -154,7 +154,10 @@ def main():
     rc, err = call(run_args(a.N, ref_path))
     assert rc == 0, err
     ref, _ = contents(ref_path)
-    size = os.path.getsize(ref_path)
+    first = os.path.join(base, "first.h5")
+    rc, err = call(run_args(a.N, first, "--max-steps", "20"))
+    assert rc == 3, err
+    size = (0.9 * os.path.getsize(first), os.path.getsize(ref_path))  # a tenth of the draws before it
     table = {k: {"bitwise": 0, "refused": 0, "other": 0} for k in KINDS}
     notes = []
     for i in range(a.trials):

@@ -117,18 +117,30 @@ def cmd_run(args):
 
     if args.resume:
         out = args.resume
-        case = _resume_case(args)
     else:
         case = _load(args)
         out = args.out or f"{case.name}_N{case.numerics.N}.h5"
     check_output_path(out)
     lock = OutputLock(out).acquire()  # before the exists check: a second writer is refused, not raced
     try:
-        if not args.resume and os.path.exists(out) and not args.overwrite:
+        if args.resume:
+            _repair(out)
+            case = _resume_case(args)
+        elif os.path.exists(out) and not args.overwrite:
             raise UsageError(f"warpsph run: output {out!r} exists; use --overwrite, another --out, or --resume {out}")
         return _run(args, case, out, lock)
     finally:
         lock.release()
+
+
+def _repair(out):
+    """Under the lock: clear what a killed writer or a full disk left in the superblock, so the file opens."""
+    import h5py
+
+    from warpsph.io_hdf5 import clear_open_flags
+
+    if os.path.isfile(out) and h5py.is_hdf5(out):
+        clear_open_flags(out)
 
 
 def _run(args, case, out, lock):
@@ -263,20 +275,28 @@ def build_parser():
 
 def main(argv=None):
     """Run a command; every input or environment error ends in one line on stderr and its exit code."""
+    try:  # a Ctrl-C may come while numpy, h5py or Warp load, before the run's own handler is installed
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("warpsph: interrupted before the run started; nothing was written", file=sys.stderr)
+        return EXIT_SIGNAL
+    except Exception as e:  # noqa: BLE001 - sorted by kind below
+        return _error_exit(e)
+
+
+def _error_exit(e):
+    """One line and the exit code for what reached main(); a bug (anything else) keeps its traceback."""
     from warpsph.config import CaseError
 
-    args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        raise e
     except CaseError as e:
         print(f"warpsph: invalid case: {e}", file=sys.stderr)
         return EXIT_USAGE
     except (FileNotFoundError, ValueError) as e:
         print(f"warpsph: error: {e}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("warpsph: interrupted before the run started; nothing was written", file=sys.stderr)
-        return EXIT_SIGNAL
     except BrokenPipeError:  # e.g. `warpsph analyze F | head -1`: the reader is gone, which is no error
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())

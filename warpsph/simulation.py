@@ -214,7 +214,8 @@ class Simulation:
         self.dt_max = max(dt_c, float(dt_fixed or 0.0))  # no step is longer (the pipelined loop's end test)
         per_batch = 2.0 if self.pipeline else 4.0
         by_snap = per_batch * case.snapshot_interval / dt_c if case.snapshot_interval > 0 else 1e9
-        self.poll_every = int(poll_every or max(1, min(200, int(by_snap))))
+        ck = case.output.checkpoint_every_steps or 200  # a checkpoint is written at a poll: poll at its cadence
+        self.poll_every = int(poll_every or max(1, min(200, ck, int(by_snap))))
         self.ref = None
         self.resume = resume
         self.lock = lock
