@@ -94,6 +94,11 @@ def _resume_case(args):
     return case_from_dict(cdict, overrides=ov)  # a bad --set is the user's: reported as an invalid case
 
 
+# seconds per particle and step on the CPU: a third of the 1.4e-5 s measured at N = 16 on the 2-core machine
+# (1320 particles, 204 steps in 3.8 s), so that the estimate below is a lower bound
+CPU_S_PER_PARTICLE_STEP = 5e-6
+
+
 def _warn_cpu_time(sim, quiet):
     """A CPU run whose lower-bound estimate exceeds an hour gets a warning before it starts (it stops on SIGINT
     or SIGTERM within one step, and resumes)."""
@@ -106,9 +111,6 @@ def _warn_cpu_time(sim, quiet):
         print(f"warpsph: warning: on the CPU this run needs about {hours:.3g} h or more ({n} particles, >= "
               f"{steps:.3g} steps); consider a GPU or a smaller N", file=sys.stderr)
 
-
-# seconds per particle and step of one CPU core, the order measured at N = 16 (tiny runs); a lower bound
-CPU_S_PER_PARTICLE_STEP = 2e-6
 
 
 def cmd_run(args):
