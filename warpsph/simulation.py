@@ -229,7 +229,8 @@ class Simulation:
 
         c = self.case
         m = self.model
-        return dict(code="warpsph", run_id=uuid.uuid4().hex, version=warpsph.__version__, warp_version=wp.__version__, device=self.device,
+        return dict(code="warpsph", run_id=uuid.uuid4().hex, version=warpsph.__version__,
+                    warp_version=wp.__version__, device=self.device,
                     units="SI, per metre of span", scheme=c.numerics.scheme, wall=c.numerics.wall, N=c.numerics.N,
                     n_fluid=m.n_fluid, n_boundary=m.n_boundary, T=float(self.period or 0.0),
                     omega=float(c.motion.omega), A=float(c.motion.A), dE=float(c.dE), dP=float(c.dP or 0.0),
@@ -483,7 +484,6 @@ class Simulation:
 
     def _run(self):
         wall0 = time.time()
-        step0 = int(self.state.step.numpy()[0])
         if not self._start():
             t = float(self.state.t.numpy()[0])
             return self._summary("complete", f"already complete at t = {t:.6g} s (t_end = {self.t_end:.6g} s); "
