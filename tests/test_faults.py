@@ -234,27 +234,19 @@ def test_early_ctrl_c_leaves_no_traceback_and_no_running_file(tmp_path, delay):
 
 
 # ------------------------------------------------------------------------------------------------ failures
-def test_failed_health_check_keeps_the_frames_before_it(tmp_path, capsys):
+def test_failed_health_check_keeps_the_frames_before_it(tmp_path):
+    """les-sph at N = 12: a particle crosses the roof at 0.656 T and is back inside by the poll. The snapshots of
+    that poll before the failure (0.60 T and 0.65 T) are kept, and the message says what happened."""
     out = str(tmp_path / "h.h5")
-    assert main(["run", *RUN, "--out", out, "--set", "numerics.cfl_c=20"]) == 1
+    assert main(["run", "heave_tank", "--N", "12", "--periods", "0.7", "--device", "cpu", "--quiet",
+                 "--set", "numerics.scheme=les-sph", "--out", out]) == 1
     data, attrs = _contents(out)
-    assert attrs["status"] == "failed" and "time step collapsed" in attrs["status_reason"]
-    t_fail = float(attrs["status_reason"].split(" at t = ")[1].split()[0])
-    # the first poll fails: its snapshots before the failure are kept (the loop dropped them all)
-    assert data["frames/t"].size >= 1 and np.all(data["frames/t"] < t_fail)
-
-
-def test_outside_message_does_not_contradict_itself(tmp_path, heave_case):
-    from warpsph.simulation import Simulation, SimulationError
-
-    case = heave_case(**{"numerics.N": 12, "run.periods": 0.2})
-    sim = Simulation(case, out=str(tmp_path / "o.h5"), device="cpu", quiet=True, poll_every=10)
-    x = sim.state.x.numpy()
-    x[5] = [case.tank.L + 0.01, 0.01]
-    sim.state.x.assign(x)
-    with pytest.raises(SimulationError) as e:
-        sim.run()
-    assert "(0 outside" not in str(e.value) and "particle " in str(e.value)
+    reason = attrs["status_reason"]
+    assert attrs["status"] == "failed" and "outside the tank" in reason and "(0 outside)" not in reason
+    t_fail = float(reason.split(" at t = ")[1].split()[0])
+    t = data["frames/t"]
+    snap = float(np.median(np.diff(t)))
+    assert np.all(t < t_fail) and t_fail - t[-1] < snap  # the last snapshot before the failure is there
 
 
 # ------------------------------------------------------------------------------------------------ corrupt input
