@@ -87,7 +87,7 @@ def _resume_case(args):
         try:
             cdict = json.loads(f["case_json"][()])
             case_from_dict(cdict)
-        except (OSError, ValueError, KeyError) as e:  # CaseError included: the file's case, not the user's input
+        except Exception as e:  # noqa: BLE001 - a corrupt file fails in any type; a CaseError here is the file's
             why = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise RunFileError(f"{args.resume!r}: the case stored in the file cannot be used (corrupt file?): "
                                f"{why}") from None

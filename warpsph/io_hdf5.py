@@ -73,7 +73,12 @@ def open_run(path):
             f = h5py.File(path, "r", swmr=True)  # a live writer, or one that was killed
     except OSError as e:
         raise RunFileError(f"{path!r}: cannot be read as HDF5 (truncated or corrupt?): {_h5_reason(e)}") from None
-    if f.attrs.get("code") != "warpsph" or "series" not in f or "case_json" not in f:
+    try:
+        ours = f.attrs.get("code") == "warpsph" and "series" in f and "case_json" in f
+    except Exception as e:  # noqa: BLE001 - a corrupt file fails inside h5py in any exception type
+        f.close()
+        raise RunFileError(f"{path!r}: cannot be read (corrupt file?): {_h5_reason(e)}") from None
+    if not ours:
         f.close()
         raise RunFileError(f"{path!r}: an HDF5 file, but not a warpsph run file (no code = 'warpsph', /series, "
                            "/case_json)")
@@ -283,6 +288,15 @@ class RunWriter:
         return f
 
     def _reopen(self, ck):
+        try:
+            return self._reopen_checked(ck)
+        except RunFileError:
+            raise
+        except Exception as e:  # noqa: BLE001 - a corrupt file fails inside h5py in any exception type
+            raise RunFileError(f"{self.path!r}: cannot be reopened for the resume (corrupt file?): "
+                               f"{_h5_reason(e)}") from None
+
+    def _reopen_checked(self, ck):
         p = self.path
         if h5py.is_hdf5(p):
             clear_open_flags(p)  # a writer killed or stopped by a full disk (the caller holds the lock)
