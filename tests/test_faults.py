@@ -426,15 +426,17 @@ def test_non_utf8_motion_table_is_named(tmp_path, capsys, case_file):
     assert "motion.table" in err and "not UTF-8" in err
 
 
-def test_dam_break_front_sets_the_c0_floor(heave_case, case_file):
-    """A tank without a period: U_est = 2 sqrt(g H) (Ritter's front), not sqrt(2 g H)."""
+def test_dam_break_front_sets_the_c0_floor(case_file):
+    """A tank without a period holding a column (fluid.rectangles): U_est = 2 sqrt(g H), Ritter's front, not
+    sqrt(2 g H); a flat fill keeps sqrt(2 g H)."""
     from warpsph.config import CaseError, load_case
 
-    H = 0.03
-    c0 = 10 * (2 * 9.81 * H) ** 0.5 * 1.2  # above 10 sqrt(2 g H), below 10 x 2 sqrt(g H)
-    with pytest.raises(CaseError, match="properties.c0") as e:
-        load_case(case_file("hydrostatic_tank"), overrides={"properties.c0": c0, "fluid.fill_height": H})
+    col = {"fluid.rectangles": [[0.0, 0.0, 0.04, 0.03]]}  # a 4 cm wide, 3 cm high column in the 10 cm tank
+    H, g = 0.03, 9.81
+    with pytest.raises(CaseError, match="properties.c0") as e:  # above 10 sqrt(2 g H), below 10 x 2 sqrt(g H)
+        load_case(case_file("hydrostatic_tank"), overrides={**col, "properties.c0": 12.0 * (2 * g * H) ** 0.5})
     assert "dam-break front" in str(e.value)
-    ok = load_case(case_file("hydrostatic_tank"), overrides={"properties.c0": 10 * 2 * (9.81 * H) ** 0.5 * 1.01,
-                                                             "fluid.fill_height": H})
-    assert ok.U_est == pytest.approx(2 * (ok.g_eff_max * H) ** 0.5, rel=1e-12)
+    ok = load_case(case_file("hydrostatic_tank"), overrides={**col, "properties.c0": 20.2 * (g * H) ** 0.5})
+    assert ok.fluid.fill_height == H and ok.U_est == pytest.approx(2 * (g * H) ** 0.5, rel=1e-12)
+    flat = load_case(case_file("hydrostatic_tank"))
+    assert flat.U_est == pytest.approx((2 * g * flat.fluid.fill_height) ** 0.5, rel=1e-12)

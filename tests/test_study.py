@@ -153,6 +153,8 @@ def test_study_from_an_earlier_version_resumes(tmp_path):
         ck = out / (m["file"] + ".ckpt.npz")
         data = dict(np.load(ck))
         data["case_json"] = np.array(json.dumps(old(json.loads(str(data["case_json"])))))
+        for k in ("sha256", "run_id", "digests", "step", "wc", "final"):  # not written by that version
+            data.pop(k, None)
         np.savez(ck, **data)
     with open(mp, "w", encoding="utf-8") as fh:
         json.dump(man, fh)

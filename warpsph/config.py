@@ -782,13 +782,15 @@ class Case:
         """Expected maximum tank-frame fluid speed (m/s) for the eq. (4) check.
 
         harmonic: impact speed of the 1D ballistic slab model (gap D - H);
-        otherwise 2 sqrt(g_eff_max H), the front speed of a collapsing column of height H (Ritter's dam-break
-        solution), which exceeds the free-fall speed sqrt(2 g_eff_max H) of a drop of H.
+        otherwise sqrt(2 g_eff_max H), the speed of a drop of H, for a flat fill; for fluid rectangles, columns
+        that collapse, 2 sqrt(g_eff_max H), the front speed of Ritter's dam-break solution, which exceeds it.
         """
         m, H = self.motion, self.fluid.fill_height
         if m.kind == "harmonic":
             return slab_impact_speed(m.amplitude, m.omega, self.tank.D - H)
-        return 2.0 * math.sqrt(self.g_eff_max * H)
+        if self.fluid.rectangles:
+            return 2.0 * math.sqrt(self.g_eff_max * H)
+        return math.sqrt(2.0 * self.g_eff_max * H)
 
     @property
     def dp_max(self) -> float:
@@ -1228,7 +1230,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
         U = case.U_est
         sp = math.sqrt(case.dp_max / case.properties.rho0)
         what = ("tank-frame slab impact speed" if case.motion.kind == "harmonic"
-                else "2 sqrt(g_eff_max H), a dam-break front")
+                else "2 sqrt(g_eff_max H), a dam-break front" if case.fluid.rectangles
+                else "sqrt(2 g_eff_max H)")
         allowed = f"a number >= {c0_min:.4g} (m/s)"
         msg = (f"properties.c0 = {_fmt(c0)}: weak compressibility (eq. 4) needs "
                f"c0 >= {c0_min:.4g} m/s (10 x U_est = 10 x {_g(U)} m/s, U_est = {what}; "
