@@ -65,6 +65,22 @@ def ref(tmp_path_factory):
     return out, data, attrs, json.loads(buf.getvalue().strip().splitlines()[-1])
 
 
+@pytest.fixture(scope="module")
+def stopped40(tmp_path_factory):
+    """A run stopped after 40 steps (file and checkpoint), to be copied."""
+    d = tmp_path_factory.mktemp("stopped")
+    out = str(d / "s.h5")
+    assert main(["run", *RUN, "--out", out, "--max-steps", "40"]) == 3
+    return out
+
+
+def _copy_run(src, tmp_path, name="c.h5"):
+    out = str(tmp_path / name)
+    shutil.copy(src, out)
+    shutil.copy(src + ".ckpt.npz", out + ".ckpt.npz")
+    return out
+
+
 def _stopped(tmp_path, steps, name="s.h5"):
     out = str(tmp_path / name)
     assert main(["run", *RUN, "--out", out, "--max-steps", str(steps)]) == 3
@@ -130,8 +146,8 @@ def test_a_second_writer_of_one_file_is_refused(tmp_path, ref, extra):
     _assert_same(data, ref[1])
 
 
-def test_checkpoint_must_match_the_file(tmp_path, capsys, ref):
-    out = _stopped(tmp_path, 40)
+def test_checkpoint_must_match_the_file(tmp_path, capsys, stopped40):
+    out = _copy_run(stopped40, tmp_path, "s.h5")
     old = str(tmp_path / "old.h5")
     shutil.copy(out, old)
     assert main(["run", "--resume", out, "--quiet", "--max-steps", "40"]) == 3
@@ -199,7 +215,7 @@ def test_a_long_cpu_run_is_warned_about(capsys):
                           dt_max=1e-5)
     _warn_cpu_time(sim, quiet=True)
     assert "warning: on the CPU this run needs about" in capsys.readouterr().err
-    sim.model.n_fluid = 500
+    sim.model.n_fluid, sim.model.n_boundary = 500, 300  # 0.11 h by the estimate
     _warn_cpu_time(sim, quiet=True)
     assert capsys.readouterr().err == ""
 
@@ -251,8 +267,8 @@ def test_failed_health_check_keeps_the_frames_before_it(tmp_path):
 
 # ------------------------------------------------------------------------------------------------ corrupt input
 @pytest.mark.parametrize("how", ["truncate", "zero", "flip", "garbage", "missing"])
-def test_corrupt_checkpoint_is_refused(tmp_path, how):
-    out = _stopped(tmp_path, 40)
+def test_corrupt_checkpoint_is_refused(tmp_path, capsys, stopped40, how):
+    out = _copy_run(stopped40, tmp_path)
     before = _contents(out)[0]
     ck = out + ".ckpt.npz"
     raw = bytearray(open(ck, "rb").read())
@@ -268,15 +284,15 @@ def test_corrupt_checkpoint_is_refused(tmp_path, how):
         os.remove(ck)
     else:
         open(ck, "wb").write(raw)
-    rc, err = _cli("run", "--resume", out, "--quiet", timeout=60)
-    assert rc == 2
-    assert "checkpoint" in _one_line(err)
+    capsys.readouterr()
+    assert main(["run", "--resume", out, "--quiet"]) == 2
+    assert "checkpoint" in _one_line(capsys.readouterr().err)
     _assert_same(_contents(out)[0], before)  # nothing written before is lost
 
 
 @pytest.mark.parametrize("how", ["truncated", "flipped", "text"])
-def test_corrupt_run_file_on_resume_is_refused_at_once(tmp_path, how):
-    out = _stopped(tmp_path, 40)
+def test_corrupt_run_file_on_resume_is_refused_at_once(tmp_path, capsys, stopped40, how):
+    out = _copy_run(stopped40, tmp_path)
     raw = bytearray(open(out, "rb").read())
     if how == "truncated":
         raw = raw[: len(raw) // 2]
@@ -287,9 +303,11 @@ def test_corrupt_run_file_on_resume_is_refused_at_once(tmp_path, how):
     else:
         raw = bytearray(b"hello\n")
     open(out, "wb").write(raw)
-    rc, err = _cli("run", "--resume", out, "--quiet", timeout=60)
-    assert rc == 2, err
-    assert out in _one_line(err)
+    capsys.readouterr()
+    t0 = time.time()
+    assert main(["run", "--resume", out, "--quiet"]) == 2
+    assert out in _one_line(capsys.readouterr().err)
+    assert time.time() - t0 < 30.0  # at once: no SWMR read retrying past the end
 
 
 @pytest.mark.parametrize("cmd", [["analyze"], ["replay"], ["plot", "--figure", "ediss"]])
