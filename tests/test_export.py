@@ -2,6 +2,7 @@
 import base64
 import csv
 import os
+import shutil
 import xml.etree.ElementTree as ET
 
 import h5py
@@ -120,10 +121,10 @@ def test_bad_input_is_one_line(run_file, tmp_path, capsys):
     txt = tmp_path / "not.h5"
     txt.write_text("hello")
     empty = tmp_path / "empty.h5"
-    with h5py.File(run_file, "r") as src, h5py.File(empty, "w") as f:
-        for k in src["frames"]:
-            f.create_dataset(f"frames/{k}", shape=(0,) + src["frames"][k].shape[1:], dtype=src["frames"][k].dtype)
-        f["boundary/x"] = src["boundary/x"][()]
+    shutil.copy(run_file, empty)  # a valid run file whose snapshots are cut away
+    with h5py.File(empty, "a") as f:
+        for d in f["frames"].values():
+            d.resize(0, axis=0)
     blocker = tmp_path / "file"
     blocker.write_text("")
     cases = [([str(txt), "--xdmf"], "not an HDF5 file"), ([str(empty), "--csv", str(tmp_path / "c")], "no snapshots"),
@@ -188,8 +189,9 @@ def test_older_file_without_masses(run_file, tmp_path):
     """A file of the older layout (no /fluid, float steps) still exports, without the mass column."""
     old = tmp_path / "old.h5"
     with h5py.File(run_file, "r") as src, h5py.File(old, "w") as f:
-        for k in ("frames", "series", "boundary"):
+        for k in ("frames", "series", "boundary", "case_json"):
             src.copy(k, f)
+        f.attrs.update(src.attrs)
         del f["frames/step"]
         f["frames/step"] = src["frames/step"][()].astype(np.float64)
     export_csv(str(old), tmp_path / "c")

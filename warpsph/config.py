@@ -440,7 +440,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "t_end": _Key(_POS, None, "s", optional=True),
         "device": _Key(_Str("'auto', 'cpu', 'cuda' or 'cuda:K' (K an integer >= 0)",
                             r"auto|cpu|cuda|cuda:\d+"), "auto"),
-        "seed": _Key(_Num(integer=True, ge=0), 0),
+        "seed": _Key(_Num(integer=True, ge=0, le=2**63 - 1), 0),  # stored as an HDF5 int64 attribute
         "lattice_noise": _Key(_Num(ge=0.0, le=0.2), 0.0, "dr"),
         "settle_time": _Key(_NONNEG, 0.0, "s"),  # warpsph/settle.py
     },
@@ -792,11 +792,14 @@ class Case:
         """Expected maximum tank-frame fluid speed (m/s) for the eq. (4) check.
 
         harmonic: impact speed of the 1D ballistic slab model (gap D - H);
-        otherwise sqrt(2 g_eff_max H).
+        otherwise sqrt(2 g_eff_max H), the speed of a drop of H, for a flat fill; for fluid rectangles, columns
+        that collapse, 2 sqrt(g_eff_max H), the front speed of Ritter's dam-break solution, which exceeds it.
         """
         m, H = self.motion, self.fluid.fill_height
         if m.kind == "harmonic":
             return slab_impact_speed(m.amplitude, m.omega, self.tank.D - H)
+        if self.fluid.rectangles:
+            return 2.0 * math.sqrt(self.g_eff_max * H)
         return math.sqrt(2.0 * self.g_eff_max * H)
 
     @property
@@ -967,6 +970,8 @@ def _read_table_csv(path: str, fname: str) -> tuple:
             lines = fh.read().splitlines()
     except OSError as e:
         raise bad(f"cannot read: {e.strerror or e}")
+    except UnicodeDecodeError as e:
+        raise bad(f"not UTF-8 text (byte {e.start}: {e.reason})")
     rows = [ln.strip() for ln in lines]
     rows = [ln for ln in rows if ln and not ln.startswith("#")]
     if not rows:
@@ -1078,6 +1083,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
     if "run.periods" in given and "run.t_end" in given:
         errors.append(_alt_err("run.t_end", run["t_end"], "run.periods", run["periods"]))
         bad.add("run.t_end")
+    elif not ok("run.t_end", "run.periods"):
+        pass  # already reported (e.g. t_end = -1, nan, inf); its value is not there to use
     elif run["t_end"] is not None:
         run["periods"] = None  # t_end wins; keeps to_dict() round-trippable
 
@@ -1233,6 +1240,7 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
         U = case.U_est
         sp = math.sqrt(case.dp_max / case.properties.rho0)
         what = ("tank-frame slab impact speed" if case.motion.kind == "harmonic"
+                else "2 sqrt(g_eff_max H), a dam-break front" if case.fluid.rectangles
                 else "sqrt(2 g_eff_max H)")
         allowed = f"a number >= {c0_min:.4g} (m/s)"
         msg = (f"properties.c0 = {_fmt(c0)}: weak compressibility (eq. 4) needs "
@@ -1308,6 +1316,9 @@ def load_case(path: str | os.PathLike, overrides: Optional[Mapping[str, Any]] = 
     except tomllib.TOMLDecodeError as e:
         raise CaseError(f"case file {path!r}: TOML syntax error: {e}", "file", path,
                         "valid TOML")
+    except UnicodeDecodeError as e:
+        raise CaseError(f"case file {path!r}: not UTF-8 text (byte {e.start}: {e.reason})", "file", path,
+                        "a UTF-8 TOML file")
     ap = os.path.abspath(path)
     stem = os.path.splitext(os.path.basename(path))[0]
     return case_from_dict(data, overrides=overrides, base_dir=os.path.dirname(ap),
