@@ -33,12 +33,17 @@ W_CT = wp.constant(9)  # part of W_B: the wall contact spring (kernels/boundary.
 W_AV = wp.constant(10)  # les-sph's artificial viscosity
 W_SR = wp.constant(11)  # part of W_shift: its continuity term V (p/ρ) C^δu
 W_SG = wp.constant(12)  # part of W_shift: its position term g m δv
+W_DAMP = wp.constant(13)  # tank on a spring: the damper's work −∫c (v − v_b)² dt (kernels/sdof.py; 0 otherwise)
+W_BASE = wp.constant(14)  # tank on a spring: the work of the base excitation
 WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF", "W_contact",
-                "W_AV", "W_shift_rho", "W_shift_g"]
+                "W_AV", "W_shift_rho", "W_shift_g", "W_damper", "W_base"]
 N_WORK = len(WORK_COLUMNS)
 
 # One row of the series ring buffer (recorded at the first stage of a step: the state at t_n)
 ROW_HEAD = ["t", "step", "dt", "dt_bound", "y_tank", "v_tank", "a_tank"]
+# the tank on a spring's columns of kin[0] (kernels/sdof.py; 0 for the imposed motions)
+ROW_SDOF = [("y_base", 4), ("v_base", 5), ("tank_residual", 8), ("E_tank", 9), ("m_tank", 10), ("dE_couple", 11)]
+ROW_HEAD = ROW_HEAD + [name for name, _ in ROW_SDOF]
 ROW_COLUMNS = ROW_HEAD + SUM_COLUMNS + MAX_COLUMNS + WORK_COLUMNS + ["p_probe"]
 ROW_SUM0 = wp.constant(len(ROW_HEAD))
 ROW_MAX0 = wp.constant(len(ROW_HEAD) + N_SUM)
@@ -167,6 +172,10 @@ def stage_powers(sums: wp.array2d(dtype=wp.float64), kin: wp.array2d(dtype=wp.fl
         return sums[s, SUM_PSR]
     if col == W_SG:
         return sums[s, SUM_PSG]
+    if col == W_DAMP:
+        return kin[s, 6]
+    if col == W_BASE:
+        return kin[s, 7]
     return sums[s, SUM_RFF]
 
 
@@ -205,6 +214,12 @@ def record_row(t: wp.array(dtype=wp.float64), dt: wp.array(dtype=wp.float64), st
     ring[k, 4] = kin[0, 1]
     ring[k, 5] = kin[0, 2]
     ring[k, 6] = kin[0, 3]
+    ring[k, 7] = kin[0, 4]  # ROW_SDOF
+    ring[k, 8] = kin[0, 5]
+    ring[k, 9] = kin[0, 8]
+    ring[k, 10] = kin[0, 9]
+    ring[k, 11] = kin[0, 10]
+    ring[k, 12] = kin[0, 11]
     for c in range(N_SUM_C):
         ring[k, ROW_SUM0 + c] = stage_sum[0, c]
     for c in range(N_MAX_C):

@@ -16,7 +16,7 @@ SERIES_META = {
     "step": ("1", "RK4 step index"),
     "dt": ("s", "time step chosen for the step starting at t"),
     "dt_bound": ("1", "active time-step bound: 0 acoustic, 1 viscous, 2 acceleration, 3 density diffusion, 4 fixed"),
-    "y_tank": ("m", "tank displacement from its initial position"),
+    "y_tank": ("m", "tank displacement from its initial position (sdof: from the static equilibrium of the loaded spring)"),
     "v_tank": ("m/s", "tank velocity"),
     "a_tank": ("m/s^2", "tank acceleration"),
     "E_K": ("J/m", "tank-frame kinetic energy ½Σ m|û|²"),
@@ -66,6 +66,16 @@ SERIES_META = {
     "nu_delta_max": ("m^2/s", "max ν^δ"),
     "kappa_delta_max": ("1/s", "max κ_i, the row sum of the density-diffusion operator (Δt_δ, docs/time_step.md)"),
     "pen_max": ("1", "largest distance of a fluid particle beyond a wall line, in Δr (negative: all inside)"),
+    # the tank on a spring (motion.kind = "sdof", docs/sdof.md); 0 for the imposed motions
+    "y_base": ("m", "sdof: base displacement y_b"),
+    "v_base": ("m/s", "sdof: base velocity"),
+    "E_tank": ("J/m", "sdof: ½m_t v² + m_t g y + ½k(y−y_b)² − (m_t+M) g (y−y_b), the tank's and the spring's energy"),
+    "W_damper": ("J/m", "sdof: ∫−c(v−v_b)² dt, the damper's work, ≤ 0"),
+    "W_base": ("J/m", "sdof: ∫P_base dt, the work of the base excitation"),
+    "E_total": ("J/m", "sdof: E_M_inertial + E_C + E_tank, the coupled system's energy"),
+    "eps_sdof": ("J/m", "sdof: closure of the coupled system ΔE_total − (W_int + W_damper + W_base), "
+                        "W_int = the fluid's works but W_NF and W_ext"),
+    "tank_residual": ("N/m", "sdof: m_t a + k(y−y_b) + c(v−v_b) − M g + F_y at the solved a (stage 0)"),
 }
 
 
@@ -110,5 +120,16 @@ def derive_series(rows: dict, g: float, ref: dict | None = None) -> dict:
     out["E_M_dyn"] = EM_hat + v * r["Mv"]
     out["W_ext"] = r["W_ext"]
     out["W_ext_dyn"] = r["W_ext_dyn"]
+    _sdof_series(out, r)
     out["P_diss"] = r["P_V"] + r["P_Vturb"] + r["P_delta"] + r["P_shift"] + r["P_AV"] + r["P_B"]
     return out
+
+
+def _sdof_series(out, r):
+    """The tank on a spring's series. E_total's offset comes from the device (dE_couple = the coupled energy beyond
+    Ê_M + E_C, less its value at t = 0), so a batch of rows needs no reference row but that of ε."""
+    for k in ("y_base", "v_base", "E_tank", "tank_residual", "W_damper", "W_base"):
+        out[k] = np.asarray(r[k], np.float64)
+    out["E_total"] = out["E_M_inertial"] + r["E_C"] + r["E_tank"]
+    sdof = np.asarray(r["m_tank"]) > 0.0
+    out["eps_sdof"] = np.where(sdof, out["eps"] + r["W_NF"] + r["dE_couple"] - r["W_damper"] - r["W_base"], 0.0)

@@ -30,6 +30,7 @@ allowed ranges; the dataclasses below mirror it field by field.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import json
 import math
@@ -419,12 +420,21 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "grid_cells_per_support": _Key(_IntChoice(0, 1, 2, 3), 0),  # 0: auto (warpsph/solver.py)
     },
     "motion": {
-        "kind": _Key(_Enum("harmonic", "none", "constant", "table"), "harmonic"),
+        "kind": _Key(_Enum("harmonic", "none", "constant", "table", "sdof"), "harmonic"),
         "amplitude": _Key(_POS, 0.1034, "m"),
         "amplitude_ratio": _Key(_POS, None, optional=True, alias=True),
         "frequency": _Key(_POS, 7.0, "Hz"),
         "acceleration": _Key(_Num(), 0.0, "m/s^2"),
         "table": _Key(_Str("a path to a CSV file (string)", r".+"), None, optional=True),
+        # kind = "sdof", the tank on a spring (docs/sdof.md); masses and forces per metre of span
+        "tank_mass": _Key(_POS, 6.0, "kg/m"),
+        "stiffness": _Key(_POS, None, "N/m per m", optional=True),
+        "natural_frequency": _Key(_POS, None, "Hz", optional=True),
+        "damping_ratio": _Key(_NONNEG, None, optional=True),
+        "damping": _Key(_NONNEG, None, "N s/m per m", optional=True),
+        "y0": _Key(_Num(), 0.0, "m"),
+        "v0": _Key(_Num(), 0.0, "m/s"),
+        "base": _Key(_Enum("none", "harmonic", "table"), "none"),
     },
     "output": {
         "snapshot_every": _Key(_POS, 0.05, "T or s"),
@@ -453,7 +463,35 @@ _ALTERNATIVES = {
     "motion.amplitude_ratio": "motion.amplitude",
     "run.periods": "run.t_end",
     "run.t_end": "run.periods",
+    "motion.stiffness": "motion.natural_frequency",
+    "motion.natural_frequency": "motion.stiffness",
+    "motion.damping_ratio": "motion.damping",
+    "motion.damping": "motion.damping_ratio",
 }
+
+
+SDOF_KEYS = ("tank_mass", "stiffness", "natural_frequency", "damping_ratio", "damping", "y0", "v0", "base")
+
+
+def _check_sdof(mo, nu_, given, ok, errors, bad):
+    """motion.kind = "sdof": one of stiffness / natural_frequency, at most one of damping_ratio / damping, and
+    the numerics whose fluid force is affine in a_tank (the exact coupling of kernels/sdof.py; docs/sdof.md)."""
+    for a, b in (("stiffness", "natural_frequency"), ("damping_ratio", "damping")):
+        if f"motion.{a}" in given and f"motion.{b}" in given:
+            errors.append(_alt_err(f"motion.{b}", mo[b], f"motion.{a}", mo[a]))
+            bad.add(f"motion.{b}")
+    if not ok("motion.kind") or mo["kind"] != "sdof":
+        return
+    if mo["stiffness"] is None and mo["natural_frequency"] is None and ok("motion.natural_frequency"):
+        errors.append(_err("motion.stiffness", None, "a number > 0 (N/m per m)",
+                           "motion.kind = 'sdof' needs motion.stiffness or motion.natural_frequency"))
+        bad.add("motion.stiffness")
+    for key, need, why in (("scheme", "delta-les-sph", "les-sph's pressure term is not linear in the wall pressure"),
+                           ("wall_model", "adami", "the coupling's slope is that of the Adami extrapolation"),
+                           ("wall_tension", True, "a pair that drops out makes the wall force not affine in a_tank")):
+        if ok(f"numerics.{key}") and nu_[key] != need:
+            errors.append(_err(f"numerics.{key}", nu_[key], f"{need!r} when motion.kind = 'sdof' ({why})"))
+            bad.add(f"numerics.{key}")
 
 
 def default_dict() -> dict:
@@ -561,11 +599,20 @@ class Numerics:
 class Motion:
     """Prescribed vertical tank motion y_tank(t)."""
 
-    kind: str  # "harmonic" | "none" | "constant" | "table"
+    kind: str  # "harmonic" | "none" | "constant" | "table" | "sdof"
     amplitude: float  # A (m), harmonic: y = -A cos(omega t)
     frequency: float  # f (Hz)
     acceleration: float  # constant tank acceleration (m/s^2)
     table: Optional[str]  # absolute path of the CSV (or None)
+    # kind == "sdof" (docs/sdof.md): the base moves by the law of `base` with the keys above
+    tank_mass: float = 6.0
+    stiffness: Optional[float] = None
+    natural_frequency: Optional[float] = None
+    damping_ratio: Optional[float] = None
+    damping: Optional[float] = None
+    y0: float = 0.0
+    v0: float = 0.0
+    base: str = "none"
     # Loaded from the table (kind == "table"); empty tuples otherwise.
     table_t: tuple = ()
     table_y: tuple = ()
@@ -619,8 +666,29 @@ class Motion:
         return np.zeros_like(t)
 
     @property
+    def k_spring(self) -> float:
+        """sdof: the stiffness k, given or m_t (2π f0)² (N/m per m of span)."""
+        if self.stiffness is not None:
+            return self.stiffness
+        return self.tank_mass * (2.0 * math.pi * (self.natural_frequency or 0.0)) ** 2
+
+    @property
+    def c_damper(self) -> float:
+        """sdof: the damping c, given or 2 ζ √(k m_t) (ζ of the dry tank; N s/m per m of span)."""
+        if self.damping is not None:
+            return self.damping
+        return 2.0 * (self.damping_ratio or 0.0) * math.sqrt(self.k_spring * self.tank_mass)
+
+    def base_motion(self) -> "Motion":
+        """sdof: the base's law as an imposed Motion (kind = base; keys amplitude, frequency, table)."""
+        return dataclasses.replace(self, kind=self.base)
+
+    @property
     def a_max(self) -> float:
-        """Maximum |a_tank| (m/s^2)."""
+        """Maximum |a_tank| (m/s^2); sdof: the bound ω0² |y0| + ω0 |v0| of the dry tank, plus the base's."""
+        if self.kind == "sdof":
+            w0 = math.sqrt(self.k_spring / self.tank_mass)
+            return w0 * w0 * abs(self.y0) + w0 * abs(self.v0) + self.base_motion().a_max
         if self.kind == "harmonic":
             return self.amplitude * self.omega ** 2
         if self.kind == "constant":
@@ -748,6 +816,8 @@ class Case:
             return abs(g + m.acceleration)
         if m.kind == "table":
             return float(np.max(np.abs(g + np.asarray(m.table_a))))
+        if m.kind == "sdof":
+            return g + m.a_max
         return g
 
     @property
@@ -1166,10 +1236,11 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
     table_data = {}
     if ok("motion.table") and mo["table"] is not None:
         mo["table"] = os.path.abspath(os.path.join(base_dir, mo["table"]))
-    if ok("motion.kind", "motion.table") and mo["kind"] == "table":
+    if ok("motion.kind", "motion.table", "motion.base") and (mo["kind"] == "table" or (
+            mo["kind"] == "sdof" and mo["base"] == "table")):
         if mo["table"] is None:
             errors.append(_err("motion.table", None, "a path to a 't,y' CSV file",
-                               "required when motion.kind = 'table'"))
+                               "required when motion.kind = 'table' or motion.base = 'table'"))
             bad.add("motion.table")
         else:
             try:
@@ -1182,6 +1253,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
             except CaseError as e:
                 errors.append(e)
                 bad.add("motion.table")
+
+    _check_sdof(mo, nu_, given, ok, errors, bad)
 
     # end time for motions without a period
     if ok("motion.kind", "run.periods", "run.t_end") and mo["kind"] != "harmonic" \
@@ -1209,7 +1282,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
         properties=Properties(**pr),
         numerics=Numerics(**nu_),
         motion=Motion(kind=mo["kind"], amplitude=mo["amplitude"], frequency=mo["frequency"],
-                      acceleration=mo["acceleration"], table=mo["table"], **table_data),
+                      acceleration=mo["acceleration"], table=mo["table"],
+                      **{k: mo[k] for k in SDOF_KEYS}, **table_data),
         output=Output(**out),
         run=Run(**run),
         source=source,
@@ -1224,7 +1298,8 @@ def case_from_dict(data: Mapping[str, Any], overrides: Optional[Mapping[str, Any
         errors.append(_err("numerics.N", N,
                            f"small enough for <= {MAX_FLUID_PARTICLES:.0e} fluid particles",
                            f"fluid area / dr^2 = {case.n_fluid_estimate:.3g}"))
-    if case.motion.kind == "table" and case.motion.table_t[-1] < case.run_end_time:
+    if "table" in (case.motion.kind, case.motion.base if case.motion.kind == "sdof" else None) \
+            and case.motion.table_t[-1] < case.run_end_time:
         errors.append(_err("motion.table", case.motion.table,
                            f"a table covering the run up to t = {case.run_end_time:g} s",
                            f"it ends at t = {case.motion.table_t[-1]:g} s"))

@@ -12,6 +12,7 @@ import numpy as np
 import warp as wp
 
 from warpsph.kernels.motion import MotionParams
+from warpsph.kernels.sdof import SDOFParams
 from warpsph.kernels.sph import SCHEME_DELTA_LES, SCHEME_LES_SPH, SHIFT_FLAGGED, SHIFT_TRUNCATED, SPHParams
 from warpsph.kernels.integrate import StepParams
 
@@ -64,6 +65,9 @@ class Model:
     probes: wp.array  # (n_probe,) vec2
     total_mass: float
     a0: float  # tank acceleration at t = 0
+    sdof: object = None  # SDOFParams of the tank on a spring (motion.kind = "sdof"), else None
+    y0: float = 0.0  # sdof: the tank's initial displacement and velocity
+    v0: float = 0.0
 
     @property
     def n_total(self):
@@ -229,6 +233,9 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     sp.dt_fixed = wp.float64(0.0)
     sp.t_end = wp.float64(case.run_end_time)
 
+    sdof = sdof_params(mot, mass_f, pr.g) if mot.kind == "sdof" else None
+    if mot.kind == "sdof":
+        mot = mot.base_motion()  # MotionParams carries the base's law
     mp = MotionParams()
     mp.kind = {"none": 0, "harmonic": 1, "constant": 2, "table": 3}[mot.kind]
     mp.A = wp.float64(mot.A if mot.kind == "harmonic" else 0.0)
@@ -254,5 +261,19 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         wall_mirror=wp.array(mir, dtype=wp.mat22, device=device),
         wall_image=wp.array(img.astype(np.float32), dtype=wp.vec2, device=device),
         probes=wp.array(np.asarray(probes, np.float32), dtype=wp.vec2, device=device),
-        total_mass=float(mass_f.sum()), a0=a0,
+        total_mass=float(mass_f.sum()), a0=a0, sdof=sdof,
+        y0=case.motion.y0 if sdof is not None else 0.0, v0=case.motion.v0 if sdof is not None else 0.0,
     )
+
+
+def sdof_params(mot, mass_f, g):
+    """SDOFParams of a sdof motion; M is the sum of the device's float32 masses (the sum the RHS reduces), so
+    the spring's preload balances the discrete hydrostatic force."""
+    M = float(np.sum(mass_f.astype(np.float32).astype(np.float64)))
+    sp = SDOFParams()
+    m, k, c = mot.tank_mass, mot.k_spring, mot.c_damper
+    sp.m, sp.k, sp.c, sp.M, sp.g = (wp.float64(v) for v in (m, k, c, M, g))
+    y, v = mot.y0, mot.v0  # E_couple(0) of kernels/sdof.py: the base at 0, the fluid at rest in the tank
+    e0 = 0.5 * m * v * v + m * g * y + 0.5 * k * y * y - (m + M) * g * y + 0.5 * M * v * v + M * g * y
+    sp.E0 = wp.float64(e0)
+    return sp

@@ -15,7 +15,7 @@ import numpy as np
 import warp as wp
 
 from warpsph.kernels import (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, reorder,
-                             rhs, shifting, sph)
+                             rhs, sdof, shifting, sph)
 from warpsph.kernels.integrate import N_ROW, N_WORK, ROW_COLUMNS
 
 __all__ = ["SolverDeltaLES", "RK4_B", "RK4_C", "neighbour_lanes", "grid_cells_per_support", "neighbour_layout"]
@@ -161,7 +161,13 @@ class SolverDeltaLES:
         self.red_sum = _Reducer(nf, rhs.N_SUM, int(reduce.OP_SUM), dev)
         self.red_max = _Reducer(nf, rhs.N_MAX, int(reduce.OP_MAX), dev)
         self.sums, self.maxs = self.red_sum.vals, self.red_max.vals  # [column, particle], padded
-        self.kin = z((4, 4), wp.float64)
+        self.kin = z((4, sdof.N_KIN), wp.float64)
+        self.tank = None  # the tank on a spring (motion.kind = "sdof"): its state, the slope F_1 (docs/sdof.md)
+        if model.sdof is not None:
+            self.tank = wp.array(np.array([model.y0, model.v0, 0.0, 0.0, model.y0, model.v0]), dtype=wp.float64,
+                                 device=dev)
+            self.slope = z((4, 1), wp.float64)
+            self.red_slope = _Reducer(model.n_boundary, 1, int(reduce.OP_SUM), dev)
         self.dt = wp.full(1, 1.0e-6, dtype=wp.float64, device=dev)
         self.bound = z(1, int)
         self.probe_out = z(len(model.probes), wp.float64)
@@ -202,12 +208,34 @@ class SolverDeltaLES:
 
     # ------------------------------------------------------------------ right-hand side of one stage
     def _rhs(self, x, u, rho, mass, t, s):
-        prm, nf, nb, n = self.prm, self.model.n_fluid, self.model.n_boundary, self.model.n_total
-        wp.launch(motion.stage_kinematics, 1, inputs=[self.model.motion, t, self.dt, RK4_C[s], s, self.kin])
+        prm, nf, n = self.prm, self.model.n_fluid, self.model.n_total
+        if self.tank is None:
+            wp.launch(motion.stage_kinematics, 1, inputs=[self.model.motion, t, self.dt, RK4_C[s], s, self.kin])
+        else:
+            wp.launch(sdof.tank_stage_kinematics, 1,
+                      inputs=[self.model.motion, self.model.sdof, t, self.dt, RK4_C[s], s, self.tank, self.kin])
         wp.launch(neighbors.positions_to_points, n, inputs=[x, self.points])
         self.grid.build(self.points, prm.cell)
-        gid = self.grid.id
         wp.launch(sph.eos_update, nf, inputs=[prm, rho, mass, self.p, self.vol])
+        self._stage_pass(x, u, rho, mass, s, s == 0)
+        if self.tank is not None:
+            self._tank_coupling(x, u, rho, mass, s)
+
+    def _tank_coupling(self, x, u, rho, mass, s):
+        """The tank's acceleration at stage s (kernels/sdof.py): the pass just run at a_g = 0 gives F_y(a_g); its
+        slope F_1 from the dummies; a by one division; the stage evaluated again at that a."""
+        sp = self.model.sdof
+        wp.launch(sdof.wall_force_slope, self.model.n_boundary,
+                  inputs=[self.prm, self.grid.id, x, rho, mass, self.vol, self.red_slope.vals])
+        self.red_slope(self.slope, s)
+        wp.launch(sdof.tank_solve, 1, inputs=[sp, self.stage_sum, self.slope, s, self.kin])
+        self._stage_pass(x, u, rho, mass, s, False)
+        wp.launch(sdof.tank_finish, 1, inputs=[sp, self.stage_sum, s, self.kin])
+
+    def _stage_pass(self, x, u, rho, mass, s, detect):
+        """Walls, gradients, [detect: free surface], shifting, the fused RHS and its reductions at kin[s]."""
+        prm, nf, nb = self.prm, self.model.n_fluid, self.model.n_boundary
+        gid = self.grid.id
         if self.model.case.numerics.wall_model == "ghost":
             wp.launch(boundary.ghost_wall_update, nb,
                       inputs=[prm, gid, x, u, rho, self.p, self.vol, self.model.wall_image, self.kin, s])
@@ -229,7 +257,7 @@ class SolverDeltaLES:
         else:
             wp.launch(gradients.renormalised_gradients, nf,
                       inputs=[prm, gid, x, u, rho, self.vol, self.model.wall_mirror], outputs=grad_out)
-        if s == 0:  # free-surface flags: once per step, frozen for the other stages (spec §2.7 item 6)
+        if detect:  # free-surface flags: once per step, frozen for the other stages (spec §2.7 item 6)
             wp.launch(free_surface.detect_free_surface, nf, inputs=[prm, gid, x, self.lam, self.normal, self.fs_raw])
             wp.launch(free_surface.mark_vicinity, nf, inputs=[prm, gid, x, self.fs_raw, self.fs])
             wp.launch(shifting.freeze_shift_mask, nf, inputs=[prm, self.lam, self.fs, self.n_neigh, self.shift_off])
@@ -284,6 +312,9 @@ class SolverDeltaLES:
             wp.launch(integrate.rk4_stage, nf,
                       inputs=[state.x, state.u, state.rho, self.xs, self.us, self.rs, self.xa, self.ua, self.ra,
                               self.kx, self.ku, self.kr, self.dt, RK4_B[s], c_next, int(s == 0), int(s == 3)])
+            if self.tank is not None:
+                wp.launch(sdof.tank_rk4_stage, 1, inputs=[self.tank, self.kin, s, self.dt, wp.float64(RK4_B[s]),
+                                                          wp.float64(c_next), int(s == 0), int(s == 3)])
         wp.launch(integrate.advance_clock, 1, inputs=[state.t, self.dt, state.step])
 
     def _reorder_launches(self, state):
@@ -330,7 +361,7 @@ class SolverDeltaLES:
     def capture(self, state):
         """Capture one step on `state` as a graph (and the reordering as another); later ``step(state)`` calls
         replay them."""
-        for m in (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, reorder, rhs,
+        for m in (boundary, free_surface, gradients, integrate, motion, neighbors, probe, reduce, reorder, rhs, sdof,
                   shifting, sph):
             wp.load_module(m, device=self.device)
         with wp.ScopedCapture(device=self.device) as cap:
