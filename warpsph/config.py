@@ -482,7 +482,8 @@ def _check_sdof(mo, nu_, given, ok, errors, bad):
             bad.add(f"motion.{b}")
     if not ok("motion.kind") or mo["kind"] != "sdof":
         return
-    if mo["stiffness"] is None and mo["natural_frequency"] is None and ok("motion.natural_frequency"):
+    if ok("motion.stiffness", "motion.natural_frequency") and mo["stiffness"] is None \
+            and mo["natural_frequency"] is None:
         errors.append(_err("motion.stiffness", None, "a number > 0 (N/m per m)",
                            "motion.kind = 'sdof' needs motion.stiffness or motion.natural_frequency"))
         bad.add("motion.stiffness")
@@ -490,7 +491,8 @@ def _check_sdof(mo, nu_, given, ok, errors, bad):
                            ("wall_model", "adami", "the coupling's slope is that of the Adami extrapolation"),
                            ("wall_tension", True, "a pair that drops out makes the wall force not affine in a_tank")):
         if ok(f"numerics.{key}") and nu_[key] != need:
-            errors.append(_err(f"numerics.{key}", nu_[key], f"{need!r} when motion.kind = 'sdof' ({why})"))
+            want = "true" if need is True else repr(need)
+            errors.append(_err(f"numerics.{key}", nu_[key], f"{want} when motion.kind = 'sdof' ({why})"))
             bad.add(f"numerics.{key}")
 
 
