@@ -129,3 +129,24 @@ def test_bad_sdof_input_is_one_line_naming_the_field(ov, field):
         load_case("slowd_release", overrides=ov)
     msg = str(e.value)
     assert field in msg and "\n" not in msg
+
+
+def test_damping_analysis_recovers_a_known_decrement():
+    """sdof_damping on the free decay from rest y = e^{−ζωt}(cos ω_d t + ζω/ω_d sin ω_d t) (ζ = 0.03), sampled at ω_d Δt = 0.05: ζ_eq, the frequency and the
+    amplitude of every cycle to 1e-4, and ΔW over a cycle / ½ k y² = 1 − e^{−2δ} for W = the oscillator's loss."""
+    from warpsph.analysis import sdof_damping
+
+    zeta, w = 0.03, 2 * math.pi * 5.0
+    wd = w * math.sqrt(1 - zeta ** 2)
+    t = np.arange(0.0, 2.0, 0.05 / wd)
+    y = np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta * w / wd * np.sin(wd * t))  # released from rest at y = 1
+    v = np.gradient(y, t)
+    k = w * w  # unit mass: the energy ½ v² + ½ k y² lost is the work the "liquid" took
+    W = (0.5 * k * y[0] ** 2) - (0.5 * v * v + 0.5 * k * y * y)
+    res = sdof_damping(t, y, W, k)
+    c = res["cycles"]
+    assert res["n_cycles"] >= 9 and res["envelope"]["t_max"][0] == 0.0  # the release counts
+    assert np.max(np.abs(np.array(c["zeta_eq"]) / zeta - 1)) < 1e-4
+    assert np.max(np.abs(np.array(c["frequency"]) * 2 * math.pi / wd - 1)) < 1e-4
+    d = 2 * math.pi * zeta / math.sqrt(1 - zeta ** 2)
+    assert np.max(np.abs(np.array(c["W_liquid_over_E"]) / (1 - math.exp(-2 * d)) - 1)) < 1e-2

@@ -861,6 +861,59 @@ def plot_map_p(runs, out, times=None, vmin=None, vmax=None, cmap=None, labels=No
     return _plot_map("p", runs, out, times, vmin, vmax, cmap, labels, title, dpi)
 
 
+def _sdof(r):
+    """warpsph.analysis.sdof_damping of a run (the stiffness from its case, when it is a tank on a spring)."""
+    from warpsph.analysis import _sdof_block, sdof_damping
+
+    return _sdof_block(r.case, r.series) or sdof_damping(r.series["t"], r.get("y_tank", "sdof"),
+                                                          r.series.get("W_ext"))
+
+
+def plot_sdof_decay(runs, out, tmin=None, tmax=None, title=None, dpi=None):
+    """The tank on a spring: its displacement y_tank(t) and the envelope of its maxima and minima (docs/sdof.md)."""
+    r = _as_runs(runs)[0]
+    t = r.series["t"]
+    y = r.get("y_tank", "sdof-decay")
+    m = _window(r, t if r.T <= 0 else t / r.T, tmin, tmax)
+    env = _sdof(r)["envelope"]
+    fig = _new_figure((7.0, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.plot(t[m], 1e3 * y[m], "-", color="k", lw=1.0, label="y_tank")
+    ax.plot(env["t_max"], 1e3 * env["y_max"], "o-", color="tab:red", ms=3, lw=0.8, label="maxima")
+    ax.plot(env["t_min"], 1e3 * env["y_min"], "s-", color="tab:blue", ms=3, lw=0.8, label="minima")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("tank displacement [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return {"n_max": int(len(env["t_max"])), "out": _save(fig, out, dpi, title)}
+
+
+def plot_sdof_damping(runs, out, labels=None, title=None, dpi=None):
+    """The tank on a spring: the equivalent damping ratio ζ_eq per cycle (logarithmic decrement) against the
+    cycle's amplitude (top) and the energy the liquid took per cycle over ½ k y² (bottom), one curve per run."""
+    runs = _as_runs(runs)
+    _set_labels(runs, labels)
+    fig = _new_figure((7.0, 6.0))
+    a1, a2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    info = {}
+    for r in runs:
+        c = _sdof(r)["cycles"]
+        amp = 1e3 * np.asarray(c["amplitude"])
+        a1.plot(amp, c["zeta_eq"], "o-", ms=4, label=r.label)
+        if c["W_liquid_over_E"]:
+            a2.plot(amp, c["W_liquid_over_E"], "o-", ms=4, label=r.label)
+        info[r.label] = len(amp)
+    a1.set_ylabel("ζ_eq = δ/√(4π² + δ²)")
+    a2.set_ylabel("liquid's work per cycle / ½ k y²")
+    for a in (a1, a2):
+        a.set_xlabel("cycle amplitude √(y_k y_k+1) [mm]")
+        a.grid(alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
+    info["out"] = _save(fig, out, dpi, title)
+    return info
+
+
 # --------------------------------------------------------------------------------------------------
 # registry and checked entry
 # --------------------------------------------------------------------------------------------------
@@ -894,6 +947,10 @@ FIGURES: Dict[str, Figure] = {
                      "Fig. 4 (right)", True),
     "map-p": Figure(plot_map_p, "particles coloured by the pressure (kPa) at --times", "(Fig. 5, 7 discussion)",
                     True),
+    "sdof-decay": Figure(plot_sdof_decay, "tank on a spring: displacement y_tank(t) with the envelope of its "
+                         "maxima and minima", "(Part II)", False),
+    "sdof-damping": Figure(plot_sdof_damping, "tank on a spring: ζ_eq per cycle (logarithmic decrement) and the "
+                           "liquid's work per cycle / ½ k y², against the cycle's amplitude", "(Part II)", True),
 }
 
 
