@@ -132,8 +132,9 @@ def test_bad_sdof_input_is_one_line_naming_the_field(ov, field):
 
 
 def test_damping_analysis_recovers_a_known_decrement():
-    """sdof_damping on the free decay from rest y = e^{−ζωt}(cos ω_d t + ζω/ω_d sin ω_d t) (ζ = 0.03), sampled at ω_d Δt = 0.05: ζ_eq, the frequency and the
-    amplitude of every cycle to 1e-4, and ΔW over a cycle / ½ k y² = 1 − e^{−2δ} for W = the oscillator's loss."""
+    """sdof_damping on the free decay from rest y = e^{−ζωt}(cos ω_d t + ζω/ω_d sin ω_d t) (ζ = 0.03), sampled at
+    ω_d Δt = 0.05: ζ_eq, the frequency and the amplitude of every cycle to 1e-4, and ΔW over a cycle / ½ k y² =
+    1 − e^{−2δ} for W = the oscillator's loss."""
     from warpsph.analysis import sdof_damping
 
     zeta, w = 0.03, 2 * math.pi * 5.0
@@ -150,3 +151,22 @@ def test_damping_analysis_recovers_a_known_decrement():
     assert np.max(np.abs(np.array(c["frequency"]) * 2 * math.pi / wd - 1)) < 1e-4
     d = 2 * math.pi * zeta / math.sqrt(1 - zeta ** 2)
     assert np.max(np.abs(np.array(c["W_liquid_over_E"]) / (1 - math.exp(-2 * d)) - 1)) < 1e-2
+
+
+def test_a_checkpointed_state_continues_the_tank_bit_for_bit():
+    """The tank's state is part of State (its checkpoint): a state reloaded from to_numpy after 4 steps continues
+    exactly as the one stepped on."""
+    case = load_case("slowd_release", overrides={"numerics.N": 12, "run.t_end": 0.01})
+    m = build_model(case, "cpu")
+    a = State(m)
+    sa = SolverDeltaLES(m)
+    for _ in range(4):
+        sa.step(a)
+    b = State(m)
+    b.load_numpy(a.to_numpy())
+    sb = SolverDeltaLES(m)
+    for _ in range(3):
+        sa.step(a)
+        sb.step(b)
+    assert a.tank.numpy()[0] != case.motion.y0
+    assert np.array_equal(a.tank.numpy(), b.tank.numpy()) and np.array_equal(a.x.numpy(), b.x.numpy())

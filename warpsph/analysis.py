@@ -696,7 +696,8 @@ def sdof_damping(t, y, W_ext=None, stiffness=None) -> Dict[str, Any]:
     δ = ln(y_k/y_k+1), the equivalent damping ratio ζ_eq = δ/√(4π² + δ²), the cycle's amplitude √(y_k y_k+1) and
     frequency 1/(t_k+1 − t_k); with W_ext (= ∫ v_tank F_y dt, the work of the tank on the liquid) the energy the
     liquid took in the cycle, ΔW_ext (interpolated at the peak times), and with the stiffness k its fraction of
-    the oscillation's energy ½ k y_k² at the cycle's start (the tank at rest there). Returns per-cycle lists and the envelope (the maxima and the minima)."""
+    the oscillation's energy ½ k y_k² at the cycle's start (the tank at rest there). Returns per-cycle lists and
+    the envelope (the maxima and the minima)."""
     t, y = _as_1d(t, "t"), _as_1d(y, "y")
     tp, yp = sdof_peaks(t, y)
     tm, ym = sdof_peaks(t, y, -1.0)

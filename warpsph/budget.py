@@ -16,7 +16,8 @@ SERIES_META = {
     "step": ("1", "RK4 step index"),
     "dt": ("s", "time step chosen for the step starting at t"),
     "dt_bound": ("1", "active time-step bound: 0 acoustic, 1 viscous, 2 acceleration, 3 density diffusion, 4 fixed"),
-    "y_tank": ("m", "tank displacement from its initial position (sdof: from the static equilibrium of the loaded spring)"),
+    "y_tank": ("m", "tank displacement from its initial position (sdof: from the static equilibrium of the loaded "
+                    "spring)"),
     "v_tank": ("m/s", "tank velocity"),
     "a_tank": ("m/s^2", "tank acceleration"),
     "E_K": ("J/m", "tank-frame kinetic energy ½Σ m|û|²"),

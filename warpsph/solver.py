@@ -162,10 +162,8 @@ class SolverDeltaLES:
         self.red_max = _Reducer(nf, rhs.N_MAX, int(reduce.OP_MAX), dev)
         self.sums, self.maxs = self.red_sum.vals, self.red_max.vals  # [column, particle], padded
         self.kin = z((4, sdof.N_KIN), wp.float64)
-        self.tank = None  # the tank on a spring (motion.kind = "sdof"): its state, the slope F_1 (docs/sdof.md)
-        if model.sdof is not None:
-            self.tank = wp.array(np.array([model.y0, model.v0, 0.0, 0.0, model.y0, model.v0]), dtype=wp.float64,
-                                 device=dev)
+        self.sdof = model.sdof is not None  # the tank on a spring: the slope F_1 of its coupling (docs/sdof.md)
+        if self.sdof:
             self.slope = z((4, 1), wp.float64)
             self.red_slope = _Reducer(model.n_boundary, 1, int(reduce.OP_SUM), dev)
         self.dt = wp.full(1, 1.0e-6, dtype=wp.float64, device=dev)
@@ -207,18 +205,18 @@ class SolverDeltaLES:
             self.part_wall = wp.zeros(model.n_boundary * self.wall_lanes, dtype=boundary.WallSums, device=dev)
 
     # ------------------------------------------------------------------ right-hand side of one stage
-    def _rhs(self, x, u, rho, mass, t, s):
+    def _rhs(self, x, u, rho, mass, t, s, tank):
         prm, nf, n = self.prm, self.model.n_fluid, self.model.n_total
-        if self.tank is None:
+        if not self.sdof:
             wp.launch(motion.stage_kinematics, 1, inputs=[self.model.motion, t, self.dt, RK4_C[s], s, self.kin])
         else:
             wp.launch(sdof.tank_stage_kinematics, 1,
-                      inputs=[self.model.motion, self.model.sdof, t, self.dt, RK4_C[s], s, self.tank, self.kin])
+                      inputs=[self.model.motion, self.model.sdof, t, self.dt, RK4_C[s], s, tank, self.kin])
         wp.launch(neighbors.positions_to_points, n, inputs=[x, self.points])
         self.grid.build(self.points, prm.cell)
         wp.launch(sph.eos_update, nf, inputs=[prm, rho, mass, self.p, self.vol])
         self._stage_pass(x, u, rho, mass, s, s == 0)
-        if self.tank is not None:
+        if self.sdof:
             self._tank_coupling(x, u, rho, mass, s)
 
     def _tank_coupling(self, x, u, rho, mass, s):
@@ -288,7 +286,7 @@ class SolverDeltaLES:
                 x, u, rho = state.x, state.u, state.rho
             else:
                 x, u, rho = self.xs, self.us, self.rs
-            self._rhs(x, u, rho, state.mass, state.t, s)
+            self._rhs(x, u, rho, state.mass, state.t, s, state.tank)
             if s == 0:
                 wp.launch(integrate.select_time_step, 1, inputs=[sp, self.stage_max, state.t, self.dt, self.bound,
                                                                  state.bound_counts])
@@ -312,8 +310,8 @@ class SolverDeltaLES:
             wp.launch(integrate.rk4_stage, nf,
                       inputs=[state.x, state.u, state.rho, self.xs, self.us, self.rs, self.xa, self.ua, self.ra,
                               self.kx, self.ku, self.kr, self.dt, RK4_B[s], c_next, int(s == 0), int(s == 3)])
-            if self.tank is not None:
-                wp.launch(sdof.tank_rk4_stage, 1, inputs=[self.tank, self.kin, s, self.dt, wp.float64(RK4_B[s]),
+            if self.sdof:
+                wp.launch(sdof.tank_rk4_stage, 1, inputs=[state.tank, self.kin, s, self.dt, wp.float64(RK4_B[s]),
                                                           wp.float64(c_next), int(s == 0), int(s == 3)])
         wp.launch(integrate.advance_clock, 1, inputs=[state.t, self.dt, state.step])
 

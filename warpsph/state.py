@@ -18,7 +18,7 @@ class State:
     """
 
     FIELDS = ("x", "u", "rho", "mass", "pid")
-    CLOCK = ("t", "step", "work", "bound_counts")
+    CLOCK = ("t", "step", "work", "bound_counts", "tank")
 
     def __init__(self, model, device=None):
         device = device or model.device
@@ -37,6 +37,10 @@ class State:
         self.step = wp.zeros(1, dtype=int, device=device)
         self.work = wp.zeros(N_WORK, dtype=wp.float64, device=device)
         self.bound_counts = wp.zeros(5, dtype=int, device=device)
+        # the tank on a spring (kernels/sdof.py): y_n, v_n, their RK4 accumulators, the stage state (float64; 0 for
+        # the imposed motions)
+        y0, v0 = model.y0, model.v0
+        self.tank = wp.array(np.array([y0, v0, 0.0, 0.0, y0, v0]), dtype=wp.float64, device=device)
         self.host_step = None  # the solver's host copy of `step` (reordering cadence); None: read it once
 
     def to_numpy(self) -> dict:
@@ -48,6 +52,8 @@ class State:
             arr = getattr(self, k)
             if k in ("mass", "pid") and k not in data:  # checkpoint written before reordering: model order
                 src = self.model.mass.numpy() if k == "mass" else np.arange(self.model.n_total, dtype=np.int32)
+            elif k == "tank" and k not in data:  # written before the tank on a spring: an imposed motion
+                src = np.zeros(6)
             else:
                 src = np.asarray(data[k])
             if src.shape != arr.numpy().shape:
