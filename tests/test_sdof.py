@@ -170,3 +170,28 @@ def test_a_checkpointed_state_continues_the_tank_bit_for_bit():
         sb.step(b)
     assert a.tank.numpy()[0] != case.motion.y0
     assert np.array_equal(a.tank.numpy(), b.tank.numpy()) and np.array_equal(a.x.numpy(), b.x.numpy())
+
+
+def test_base_excitation_work_closes_the_budget():
+    """Harmonic base (A = 3 mm, 5 Hz), ζ = 0.05, from the settled state (run.settle_time), N = 12, 0.1 s: the
+    base's work W_base and the damper's W_damper enter the coupled closure, max |ε_sdof| < 1e-5 W_base."""
+    case = load_case("slowd_release", overrides={
+        "numerics.N": 12, "properties.c0": 20.0, "motion.y0": 0.0, "motion.base": "harmonic",
+        "motion.amplitude": 0.003, "motion.frequency": 5.0, "motion.damping_ratio": 0.05, "run.t_end": 0.1,
+        "run.settle_time": 0.01})
+    from warpsph.settle import settle
+
+    m = build_model(case, "cpu")
+    st = State(m)
+    settle(m, st)
+    sol = SolverDeltaLES(m, ring_capacity=100000, t_end=case.run_end_time)
+    while float(st.t.numpy()[0]) < case.run_end_time * (1 - 1e-12):
+        for _ in range(50):
+            sol.step(st)
+    sol.evaluate(st)
+    s = derive_series(sol.read_series(), case.properties.g)
+    print(f"W_base {s['W_base'][-1]:.4f} J/m, W_damper {s['W_damper'][-1]:.4g} J/m, "
+          f"max|eps_sdof| {np.max(np.abs(s['eps_sdof'])):.3e} J/m")
+    assert s["y_base"][-1] == pytest.approx(0.006, rel=1e-9)  # y_b = A (1 − cos ωt) at t = 0.1 s = T/2
+    assert s["W_base"][-1] > 0.1 and s["W_damper"][-1] < 0.0
+    assert np.max(np.abs(s["eps_sdof"])) < 1e-5 * s["W_base"][-1]
