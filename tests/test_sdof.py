@@ -123,6 +123,7 @@ def test_violent_release_closes_the_coupled_budget():
     ({"motion.natural_frequency": None}, "motion.stiffness"),
     ({"numerics.scheme": "les-sph"}, "numerics.scheme"),
     ({"numerics.wall_tension": False}, "numerics.wall_tension"),
+    ({"numerics.ale_terms": "gradient"}, "numerics.ale_terms"),
 ])
 def test_bad_sdof_input_is_one_line_naming_the_field(ov, field):
     with pytest.raises(CaseError) as e:

@@ -494,6 +494,10 @@ def _check_sdof(mo, nu_, given, ok, errors, bad):
             want = "true" if need is True else repr(need)
             errors.append(_err(f"numerics.{key}", nu_[key], f"{want} when motion.kind = 'sdof' ({why})"))
             bad.add(f"numerics.{key}")
+    if ok("numerics.ale_terms") and nu_["ale_terms"] == "gradient":  # ⟨∇ρ⟩ holds the dummies' ρ_w(a)
+        errors.append(_err("numerics.ale_terms", "gradient", "'transport', 'none' or 'pair' when motion.kind = "
+                           "'sdof' (the gradient form's momentum term depends on a_tank through the wall density)"))
+        bad.add("numerics.ale_terms")
 
 
 def default_dict() -> dict:
