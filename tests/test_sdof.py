@@ -196,3 +196,17 @@ def test_base_excitation_work_closes_the_budget():
     assert s["y_base"][-1] == pytest.approx(0.006, rel=1e-9)  # y_b = A (1 − cos ωt) at t = 0.1 s = T/2
     assert s["W_base"][-1] > 0.1 and s["W_damper"][-1] < 0.0
     assert np.max(np.abs(s["eps_sdof"])) < 1e-5 * s["W_base"][-1]
+
+
+def test_a_checkpoint_written_before_the_tank_on_a_spring_loads():
+    """A heave checkpoint without `tank` and with the 13 works of before W_damper, W_base resumes: the tank is 0, the
+    new works are 0, the old ones kept."""
+    case = load_case("heave_tank", overrides={"numerics.N": 12})
+    m = build_model(case, "cpu")
+    old = State(m).to_numpy()
+    del old["tank"]
+    old["work"] = np.arange(1.0, 14.0)
+    st = State(m)
+    st.load_numpy(old)
+    assert np.array_equal(st.work.numpy(), np.r_[np.arange(1.0, 14.0), 0.0, 0.0])
+    assert not np.any(st.tank.numpy())

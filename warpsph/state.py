@@ -56,6 +56,8 @@ class State:
                 src = np.zeros(6)
             else:
                 src = np.asarray(data[k])
+            if k == "work" and src.shape[0] < N_WORK:  # written before W_damper, W_base: those were 0
+                src = np.concatenate([src, np.zeros(N_WORK - src.shape[0])])
             if src.shape != arr.numpy().shape:
                 raise ValueError(f"state field {k!r}: shape {src.shape} does not match the model {arr.shape}")
             arr.assign(wp.array(src, dtype=arr.dtype, device=self.device))
