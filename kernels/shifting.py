@@ -3,6 +3,8 @@
     δu_i* = −Ma l c0 Σ_j [1 + R (W_ij/W(Δr))^n] ∇_i W_ij V_j      (raw sum from the gradients pass)
     λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
+      or, numerics.shifting_surface = "truncated": δu_i − w_i (δu_i·Γ̂_i) Γ̂_i at every particle, Γ_i = Σ_j ∇W_ij V_j,
+      w_i = min(1, |Γ_i| h / τ_t), 1 at flagged particles (docs/shifting.md)
     then the cap  |δu_i| ≤ β max_{j∈F} |u_ij|, β = 1/2 in (37)         (projection first, then cap: spec §2.6)
                                                    (numerics.shifting_cap; the tank at rest stays still with β = 1/16, docs/continuity.md)
 Dummy particles have δu = 0; les-sph has no shifting.
