@@ -176,3 +176,21 @@ def test_forced_failure_stops_with_message(tmp_path, heave_case, what, expect):
         assert f.attrs["status"] == "failed"
         assert expect in f.attrs["status_reason"]
         assert "t = " in f.attrs["status_reason"] and "step" in f.attrs["status_reason"]
+
+
+def test_a_last_step_cut_to_round_off_is_not_a_collapse(tmp_path, case_file):
+    """t_end a hair past a multiple of the acoustic step: the last step is cut to ~1e-15 s to land on t_end, which
+    the health check must not take for a collapsed time step (the run completes, exit 0)."""
+    from warpsph.config import load_case
+
+    case = load_case(case_file("hydrostatic_tank"), overrides={"numerics.N": 8, "run.settle_time": 0.0})
+    dtc = case.numerics.cfl_c * case.h / case.properties.c0
+    t_end = 12 * dtc * (1 + 1e-12)
+    out = tmp_path / "r.h5"
+    rc = main(["run", "hydrostatic_tank", "--N", "8", "--t-end", repr(t_end), "--set", "run.settle_time=0",
+               "--device", "cpu", "--quiet", "--out", str(out)])
+    assert rc == 0
+    with open_run(out) as f:
+        assert f.attrs["status"] == "complete"
+        dt = f["series/dt"][()]
+        assert 0 < dt[dt > 0].min() < 1e-9 * dtc  # the cut step is there

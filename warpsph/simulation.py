@@ -411,9 +411,11 @@ class Simulation:
             raise SimulationError(f"particle outside the tank [0, {c.tank.L}] x [0, {c.tank.D}] m (+ {self.case.numerics.wall_tolerance:g} Δr) at t = {t:.6g} s"
                                   f"{tT}, step {int(rows['step'][k])}: {where}", t)
         dtc = c.numerics.cfl_c * self.model.params.h / c.properties.c0
-        dts = rows["dt"][rows["dt"] > 0]
+        # the last step is cut to land on t_end and may be as short as round-off: it has not collapsed
+        live = (rows["dt"] > 0) & (rows["t"] + rows["dt"] < self.t_end * (1 - 1e-12))
+        dts = rows["dt"][live]
         if dts.size and dts.min() < 1e-3 * dtc:
-            k = int(np.argmin(np.where(rows["dt"] > 0, rows["dt"], np.inf)))
+            k = int(np.argmin(np.where(live, rows["dt"], np.inf)))
             raise SimulationError(f"time step collapsed to {dts.min():.3g} s (< 1e-3 x acoustic bound {dtc:.3g} s) at"
                                   f" t = {rows['t'][k]:.6g} s, step {int(rows['step'][k])}, bound "
                                   f"{['c', 'v', 'a', 'delta', 'fixed'][int(rows['dt_bound'][k])]}", rows["t"][k])
