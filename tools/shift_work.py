@@ -1,8 +1,9 @@
 """The shifting's work through the heave, row by row (CPU): does the shifting take energy out, never in?
 
     python tools/shift_work.py [N] [PERIODS] [KEY=VALUE ...]      default N = 16, 1 T, the heave case
-Prints every 0.1 T: E_shift (the cumulative work of P(δu)) and its continuity, momentum and position parts, E_δ, E_B, E_Vturb and E_diss in ΔE, the closure max|ε|,
-the max speed, the deepest penetration beyond a wall line (in Δr; negative: all inside), and the fill of the particles with a full support (1 for a coherent fluid, `bulk_fill`); at
+Prints every 0.1 T: E_shift (the cumulative work of P(δu)) and its continuity, momentum and position parts, E_δ,
+E_B, E_Vturb and E_diss in ΔE, the closure max|ε|, the max speed, the deepest penetration beyond a wall line (in Δr;
+negative: all inside) and the fill of the particles with a full support (1 for a coherent fluid, `bulk_fill`); at
 the end the largest E_shift of any row and the time of it.
 """
 import sys
