@@ -386,6 +386,8 @@ class _Key:
     optional: bool = False
     # Input-only alias (not stored on the dataclass, not written by to_dict).
     alias: bool = False
+    # What the key means, one phrase: the description column of docs/cases.md (tools/case_keys.py)
+    doc: str = ""
 
     @property
     def allowed(self) -> str:
@@ -396,111 +398,179 @@ _POS = _Num(gt=0.0)
 _NONNEG = _Num(ge=0.0)
 _UNIT = _Num(ge=0.0, le=1.0)
 
-# Table -> key -> spec.  Order here is the order of checks and of to_dict().
+# Table -> key -> spec.  Order here is the order of checks and of to_dict(), and of the key tables of docs/cases.md,
+# which tools/case_keys.py writes from the unit, default, allowed values and doc given here.
 SCHEMA: dict[str, dict[str, _Key]] = {
     "case": {
-        # name default: the file stem (load_case) or "case" (case_from_dict)
-        "name": _Key(_Str("a non-empty string without '/' or '\\'", r"[^/\\]+"), None, optional=True),
-        "description": _Key(_Str(), ""),
+        "name": _Key(_Str("a non-empty string without '/' or '\\'", r"[^/\\]+"), None, optional=True,
+                     doc='case name, used for output names; none: the file stem (`case_from_dict`: `"case"`)'),
+        "description": _Key(_Str(), "", doc="free text"),
     },
     "tank": {
-        "L": _Key(_POS, 0.1, "m"),
-        "D": _Key(_POS, 0.06, "m"),
+        "L": _Key(_POS, 0.1, "m", doc="tank width (x)"),
+        "D": _Key(_POS, 0.06, "m", doc="tank height (y)"),
     },
     "fluid": {
-        "fill_height": _Key(_POS, 0.03, "m"),
-        "rectangles": _Key(_Rects(), ()),
-        "meniscus_angle_deg": _Key(_Num(gt=0.0, lt=90.0), 45.0, "deg"),
-        "meniscus_height": _Key(_NONNEG, 2.08e-3, "m"),
-        "surface_mode": _Key(_Num(integer=True, ge=0), 0),
-        "surface_amplitude": _Key(_Num(), 0.0, "m"),
-        "initial_pressure": _Key(_Enum("equilibrium", "hydrostatic"), "equilibrium"),  # docs/initial_state.md
+        "fill_height": _Key(_POS, 0.03, "m", doc="still-water depth H, < `tank.D`; also sets the resolution dr = H/N"),
+        "rectangles": _Key(_Rects(), (), doc="fluid blocks inside [0, L] x [0, D]; `[]` = flat fill up to "
+                                                  "`fill_height` (see Rectangles below)"),
+        "meniscus_angle_deg": _Key(_Num(gt=0.0, lt=90.0), 45.0, "deg", doc="contact angle θ of the initial menisci"),
+        "meniscus_height": _Key(_NONNEG, 2.08e-3, "m", doc="vertical leg h_m of the meniscus triangle at each side "
+                                "wall, < D − H − |a|, its width < L/2 (see Menisci below); 0 = none"),
+        "surface_mode": _Key(_Num(integer=True, ge=0), 0, doc="initial surface η(x) = H + a cos(m π x / L); 0 = flat"),
+        "surface_amplitude": _Key(_Num(), 0.0, "m", doc="amplitude a of the initial surface mode, with H − |a| > 0 and "
+                                  "H + |a| < D; 0 when `surface_mode = 0`"),
+        "initial_pressure": _Key(_Enum("equilibrium", "hydrostatic"), "equilibrium", doc="the initial pressure: the "
+                                 "scheme's discrete balance at rest, layer by layer below the surface "
+                                 "(docs/initial_state.md), or the continuous ρ0 g_eff (η − y)"),
     },
     "properties": {
-        "rho0": _Key(_POS, 1000.0, "kg/m^3"),
-        "nu": _Key(_NONNEG, 1.0e-6, "m^2/s"),
-        "c0": _Key(_POS, 40.0, "m/s"),
-        "g": _Key(_NONNEG, 9.81, "m/s^2"),
+        "rho0": _Key(_POS, 1000.0, "kg/m^3", doc="reference density"),
+        "nu": _Key(_NONNEG, 1.0e-6, "m^2/s", doc="kinematic viscosity (μ = ρ0 ν available as `case.properties.mu`)"),
+        "c0": _Key(_POS, 40.0, "m/s", doc="artificial speed of sound, p = c0² (ρ − ρ0); also the "
+                                          "weak-compressibility rule below"),
+        "g": _Key(_NONNEG, 9.81, "m/s^2", doc="gravity, pointing −y"),
     },
     "numerics": {
-        "N": _Key(_Num(integer=True, ge=4, le=3200), 50),
-        "scheme": _Key(_Enum("delta-les-sph", "les-sph"), "delta-les-sph"),
-        "C_S": _Key(_NONNEG, 0.18),
-        "C_delta": _Key(_NONNEG, 1.08),
-        "shifting": _Key(_Bool(), True),
-        "shifting_R": _Key(_NONNEG, 0.2),
-        "shifting_n": _Key(_Num(integer=True, ge=1, le=16), 4),
-        "shifting_cap": _Key(_Num(gt=0.0, le=1.0), 0.5),  # the 1/2 of (37)'s cap; docs/continuity.md
-        "ale_sun2019_term": _Key(_Bool(), True),
-        "wall_tension": _Key(_Bool(), True),
-        "wall_contact": _Key(_Bool(), True),  # docs/walls.md
-        "wall_model": _Key(_Enum("adami", "ghost"), "adami"),  # docs/walls.md
-        "wall_dummies": _Key(_Enum("all", "wetted"), "all"),  # docs/walls.md
-        "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr"),  # docs/walls.md
-        "ale_terms": _Key(_Enum("transport", "none", "pair", "gradient"), "transport"),  # docs/shifting.md
-        "ale_free_surface": _Key(_Bool(), True),
-        "shifting_surface": _Key(_Enum("flagged", "truncated"), "flagged"),  # docs/shifting.md
-        "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05),  # docs/shifting.md
-        "cfl_c": _Key(_POS, 1.5),
-        "cfl_v": _Key(_POS, 0.125),
-        "cfl_a": _Key(_POS, 0.5),
-        "cfl_delta": _Key(_POS, 0.125),
-        "delta_bound": _Key(_Enum("nu_max", "operator", "off"), "nu_max"),  # docs/time_step.md
-        "cfl_delta_operator": _Key(_Num(gt=0.0, le=1.0), 0.5),  # docs/time_step.md
-        "wall": _Key(_Enum("free-slip", "no-slip"), "free-slip"),
-        "boundary_layers": _Key(_Num(integer=True, ge=4), 4),
-        "fs_lambda_fs": _Key(_UNIT, 0.2),
-        "fs_lambda_interior": _Key(_UNIT, 0.75),
-        "fs_lambda_noshift": _Key(_UNIT, 0.4),
-        "fs_scan_radius": _Key(_POS, 1.0, "h"),
-        "sps_Cs": _Key(_NONNEG, 0.12),
-        "sps_CI": _Key(_NONNEG, 0.0066),
-        "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0),  # docs/les_sph.md
-        "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0),  # h/Δr; ≠ 2 for les-sph only (docs/les_sph.md)
-        "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1),  # γ; 7 (Tait) for les-sph only (docs/les_sph.md)
-        "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2),
-        "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5),
-        "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps"),  # docs/performance.md
-        "neighbour_lanes": _Key(_IntChoice(0, 1, 9), 0),  # 0: auto (warpsph/solver.py)
-        "grid_cells_per_support": _Key(_IntChoice(0, 1, 2, 3), 0),  # 0: auto (warpsph/solver.py)
+        "N": _Key(_Num(integer=True, ge=4, le=3200), 50,
+                  doc="particles across the fill height: dr = H/N; also the resolution limits below"),
+        "scheme": _Key(_Enum("delta-les-sph", "les-sph"), "delta-les-sph", doc="the paper's δ-LES-SPH (33)–(37) or "
+                       "the LES-SPH comparison scheme (Monaghan 1994 + Dalrymple & Rogers 2006, spec §8)"),
+        "C_S": _Key(_NONNEG, 0.18, doc="Smagorinsky constant of μ_T = ρ0 (C_S l)² ‖D‖, l = 4 dr"),
+        "C_delta": _Key(_NONNEG, 1.08, doc="density-diffusion constant of ν^δ = (C_δ l)² ‖D‖ (see `C_delta` below)"),
+        "shifting": _Key(_Bool(), True, doc="particle shifting (37) on/off"),
+        "shifting_R": _Key(_NONNEG, 0.2, doc="R of (37)"),
+        "shifting_n": _Key(_Num(integer=True, ge=1, le=16), 4, doc="exponent n of (37)"),
+        "shifting_cap": _Key(_Num(gt=0.0, le=1.0), 0.5, doc="β of the robustness cap of (37), |δu_i| ≤ β max_j |u_ij| "
+                             "(fluid neighbours); the paper's β = 1/2 (see `shifting_cap` below, docs/continuity.md)"),
+        "ale_sun2019_term": _Key(_Bool(), True, doc="add the ALE momentum term −ρ_i u_i Σ_j δu_ji·∇W V_j of Sun et "
+                                 "al. 2019 (spec §2.6)"),
+        "wall_tension": _Key(_Bool(), True, doc="true: fluid–dummy pressure pairs act as printed and may attract "
+                             "(walls sustain tension); false: walls never pull (see `wall_tension` below)"),
+        "wall_contact": _Key(_Bool(), True, doc="a contact spring a = ω_s²(Δr/4 − d) n_w, ω_s = c0/(2Δr), on fluid "
+                             "particles closer than Δr/4 to a wall line (safety net of the dummy walls; its power is "
+                             "`P_contact`, part of P_B; docs/walls.md)"),
+        "wall_model": _Key(_Enum("adami", "ghost"), "adami", doc="how the wall layers get p, ρ, ũ: `adami` Adami "
+                           "et al. 2012 (Shepard mean of the fluid around the dummy + hydrostatic extrapolation); "
+                           "`ghost` Marrone et al. 2011 fixed ghosts (first-order MLS at the mirror node, spec §3.2); "
+                           "same lattice, same use in the equations (docs/walls.md)"),
+        "wall_dummies": _Key(_Enum("all", "wetted"), "all", doc="Adami dummies only: `all` every dummy with its full "
+                             "volume; `wetted` each dummy's volume scaled by the fill of the fluid unfolded across the "
+                             "walls (see `wall_dummies` below, docs/walls.md)"),
+        "shifting_wall_clip": _Key(_Num(ge=0.0, le=8.0), 4.0, "dr", doc="at free-surface and vicinity particles the "
+                                   "component of δu that points into a wall closer than this is removed (0: off; "
+                                   "interior particles are never clipped; see `shifting_wall_clip` below)"),
+        "ale_terms": _Key(_Enum("transport", "none", "pair", "gradient"), "transport", doc="how the shifting "
+                          "velocity δu enters the equations (see `ale_terms` below; docs/shifting.md, "
+                          "docs/continuity.md)"),
+        "ale_free_surface": _Key(_Bool(), True, doc='with `ale_terms = "pair"`: false keeps the ALE terms only for '
+                                 "interior particles (fs = 0), dropping them at free-surface and vicinity particles "
+                                 "whose kernel support is truncated (diagnostic, docs/walls.md)"),
+        "shifting_surface": _Key(_Enum("flagged", "truncated"), "flagged", doc="which particles lose the normal "
+                                 "component of δu (see `shifting_surface` below, docs/shifting.md)"),
+        "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05, doc='τ_t of `shifting_surface = "truncated"`: the '
+                                    "|Γ_i| h (0 for a full support, ≈ 0.7 at a flat surface) from which the whole "
+                                    "component along Γ_i is removed"),
+        "cfl_c": _Key(_POS, 1.5, doc="Δt_c = cfl_c h / c0 (38)"),
+        "cfl_v": _Key(_POS, 0.125, doc="Δt_v = cfl_v h² / (ν + ν_T) (38)"),
+        "cfl_a": _Key(_POS, 0.5, doc="Δt_a = cfl_a sqrt(h / |a|) (38)"),
+        "cfl_delta": _Key(_POS, 0.125, doc='with `delta_bound = "nu_max"`: Δt_δ = cfl_delta h² / max ν^δ (spec §6)'),
+        "delta_bound": _Key(_Enum("nu_max", "operator", "off"), "nu_max", doc="the density-diffusion bound Δt_δ "
+                            "(see `delta_bound` below, docs/time_step.md)"),
+        "cfl_delta_operator": _Key(_Num(gt=0.0, le=1.0), 0.5, doc='the fraction c of RK4\'s limit taken by '
+                                   '`delta_bound = "operator"` (measured: the operator alone is stable to 1.65× the '
+                                   "bound at c = 1)"),
+        "wall": _Key(_Enum("free-slip", "no-slip"), "free-slip", doc="wall condition for the viscous/turbulent terms"),
+        "boundary_layers": _Key(_Num(integer=True, ge=4), 4, doc="layers of wall (dummy) particles; the kernel "
+                                "support is 2h = 4 dr"),
+        "fs_lambda_fs": _Key(_UNIT, 0.2, doc="free-surface detection: λ_min(L) <= this → free surface (Marrone "
+                             "2010); < `fs_lambda_interior`"),
+        "fs_lambda_interior": _Key(_UNIT, 0.75, doc="λ_min(L) > this → interior; in between the scan-region test "
+                                   "decides"),
+        "fs_lambda_noshift": _Key(_UNIT, 0.4, doc="λ_min(L) below this → no shifting (splashes, isolated particles)"),
+        "fs_scan_radius": _Key(_POS, 1.0, "h", doc="radius of the scan region of the free-surface test, in units of h"),
+        "sps_Cs": _Key(_NONNEG, 0.12, doc="Smagorinsky constant of the LES-SPH (SPS) scheme"),
+        "sps_CI": _Key(_NONNEG, 0.0066, doc="isotropic (Yoshizawa) constant C_I of the LES-SPH scheme"),
+        "les_artificial_viscosity": _Key(_Num(ge=0.0, le=1.0), 0.0, doc="α of Monaghan's artificial viscosity Π_ij "
+                                         '= −α c0 μ_ij/ρ̄_ij (approaching pairs), > 0 only with `scheme = "les-sph"`; '
+                                         "its work is counted in P_V (see `les_artificial_viscosity` below)"),
+        "h_over_dr": _Key(_Num(ge=1.2, le=2.0), 2.0, doc="smoothing length h/Δr (Wendland C2, support 2h); 2 unless "
+                          '`scheme = "les-sph"` (see `h_over_dr` below, docs/les_sph.md)'),
+        "eos_gamma": _Key(_Num(integer=True, ge=1, le=7), 1, doc="exponent γ of the equation of state p = (ρ0c0²/γ)"
+                          '[(ρ/ρ0)^γ − 1]; 1 unless `scheme = "les-sph"` (see `eos_gamma` below, docs/les_sph.md)'),
+        "lsingular": _Key(_Num(ge=0.0, lt=1.0), 0.2, doc="λ_min(L) below which the renormalisation L⁻¹ is replaced "
+                          "by I"),
+        "wall_tolerance": _Key(_Num(gt=0.0, le=4.0), 0.5, doc="health check, in Δr: a fluid particle whose centre is "
+                               "farther than this beyond a wall line stops the run (0.5: past the first dummy layer; "
+                               "4: past all dummy layers)"),
+        "reorder_every": _Key(_Num(integer=True, ge=0), 100, "steps", doc="sort the fluid particles by cell every "
+                              "this many steps (0: never) so that neighbour loads stay coalesced (see `reorder_every` "
+                              "below, docs/performance.md)"),
+        "neighbour_lanes": _Key(_IntChoice(0, 1, 9), 0, doc="threads per particle in the neighbour passes: 1, or 9 "
+                                "= one thread per cell of the 3 × 3 cells around the particle; 0 = auto (see "
+                                "`neighbour_lanes` below, docs/performance.md)"),
+        "grid_cells_per_support": _Key(_IntChoice(0, 1, 2, 3), 0, doc="cells m of the neighbour grid per support "
+                                       "radius 2h; 2 and 3 need `neighbour_lanes` 0 or 1; 0 = auto (see "
+                                       "`grid_cells_per_support` below, docs/performance.md)"),
     },
     "motion": {
-        "kind": _Key(_Enum("harmonic", "none", "constant", "table", "sdof"), "harmonic"),
-        "amplitude": _Key(_POS, 0.1034, "m"),
-        "amplitude_ratio": _Key(_POS, None, optional=True, alias=True),
-        "frequency": _Key(_POS, 7.0, "Hz"),
-        "acceleration": _Key(_Num(), 0.0, "m/s^2"),
-        "table": _Key(_Str("a path to a CSV file (string)", r".+"), None, optional=True),
+        "kind": _Key(_Enum("harmonic", "none", "constant", "table", "sdof"), "harmonic", doc="type of motion (the "
+                     'kinds below); `"sdof"`: the tank on a spring, its motion solved with the fluid (docs/sdof.md)'),
+        "amplitude": _Key(_POS, 0.1034, "m", doc="harmonic: A in y = −A cos(ωt)"),
+        "amplitude_ratio": _Key(_POS, None, optional=True, alias=True,
+                                doc="harmonic: 2A/L, an alternative to `amplitude` (A = ratio·L/2)"),
+        "frequency": _Key(_POS, 7.0, "Hz", doc="harmonic: f, ω = 2πf, period T = 1/f"),
+        "acceleration": _Key(_Num(), 0.0, "m/s^2", doc="constant: tank acceleration a_tank (y = a t²/2; +y is up)"),
+        "table": _Key(_Str("a path to a CSV file (string)", r".+"), None, optional=True,
+                      doc="table: y_tank(t) samples (sdof: the base's y_b(t)); the CSV format is below"),
         # kind = "sdof", the tank on a spring (docs/sdof.md); masses and forces per metre of span
-        "tank_mass": _Key(_POS, 6.0, "kg/m"),
-        "stiffness": _Key(_POS, None, "N/m per m", optional=True),
-        "natural_frequency": _Key(_POS, None, "Hz", optional=True),
-        "damping_ratio": _Key(_NONNEG, None, optional=True),
-        "damping": _Key(_NONNEG, None, "N s/m per m", optional=True),
-        "y0": _Key(_Num(), 0.0, "m"),
-        "v0": _Key(_Num(), 0.0, "m/s"),
-        "base": _Key(_Enum("none", "harmonic", "table"), "none"),
+        "tank_mass": _Key(_POS, 6.0, "kg/m", doc="sdof: m_t, the dry tank's mass per metre of span"),
+        "stiffness": _Key(_POS, None, "N/m per m", optional=True, doc="sdof: k; an alternative to `natural_frequency`"),
+        "natural_frequency": _Key(_POS, None, "Hz", optional=True, doc="sdof: f0 of the dry tank, k = m_t (2π f0)²"),
+        "damping_ratio": _Key(_NONNEG, None, optional=True,
+                              doc="sdof: ζ of the dry tank, c = 2ζ√(k m_t); an alternative to `damping`; none = 0"),
+        "damping": _Key(_NONNEG, None, "N s/m per m", optional=True, doc="sdof: c; none = 0"),
+        "y0": _Key(_Num(), 0.0, "m", doc="sdof: initial displacement from the static equilibrium of the loaded spring "
+                                         "(+y up)"),
+        "v0": _Key(_Num(), 0.0, "m/s", doc="sdof: initial velocity"),
+        "base": _Key(_Enum("none", "harmonic", "table"), "none", doc="sdof: the base excitation y_b(t), by the law of "
+                     "that imposed kind with its keys (`amplitude`, `frequency`; `table`)"),
     },
     "output": {
-        "snapshot_every": _Key(_POS, 0.05, "T or s"),
-        "series_every": _Key(_Num(integer=True, ge=1), 1, "steps"),
-        "fields": _Key(_Fields(), OUTPUT_FIELDS),
-        "probe": _Key(_Point(), None, "m", optional=True),
-        # named pressure probes and wave gauges (docs/cases.md): series p_probe_<name>, eta_<name>
-        "probes": _Key(_Named(_Point(), "[x, y]"), NamedValues(), "m"),
-        "gauges": _Key(_Named(_Num(), "x"), NamedValues(), "m"),
-        "checkpoint_every_steps": _Key(_Num(integer=True, ge=0), 0, "steps"),
-        "checkpoint_every_seconds": _Key(_NONNEG, 600.0, "s (wall)"),
-        "flush_every": _Key(_Num(integer=True, ge=1), 1, "frames"),
+        "snapshot_every": _Key(_POS, 0.05, "T or s", doc="interval between particle snapshots: in periods if the "
+                               "motion has a period, else in seconds (`case.snapshot_interval` is in seconds)"),
+        "series_every": _Key(_Num(integer=True, ge=1), 1, "steps",
+                             doc="time series (energies, forces, probes) every this many steps"),
+        "fields": _Key(_Fields(), OUTPUT_FIELDS, doc="particle fields written in snapshots (the names below)"),
+        "probe": _Key(_Point(), None, "m", optional=True, doc="pressure probe, inside [0, L] x [0, D]; none = "
+                      "top-left corner (h, D − h) (`case.probe_point`); series `p_probe`"),
+        "probes": _Key(_Named(_Point(), "[x, y]"), NamedValues(), "m", doc="named pressure probes inside the tank "
+                       "(names of at most 32 characters), series `p_probe_<name>` (the Shepard interpolation of "
+                       "`probe`, all in one launch)"),
+        "gauges": _Key(_Named(_Num(), "x"), NamedValues(), "m", doc="wave gauges on the vertical lines x = const, "
+                       "0 < x < L (tank frame), series `eta_<name>`: the highest y where the kernel fill Σ W V ≥ 1/2 "
+                       "(docs/output.md)"),
+        "checkpoint_every_steps": _Key(_Num(integer=True, ge=0), 0, "steps",
+                                       doc="restart checkpoint every this many steps; 0 = off"),
+        "checkpoint_every_seconds": _Key(_NONNEG, 600.0, "s (wall)",
+                                         doc="restart checkpoint every this much wall-clock time; 0 = off"),
+        "flush_every": _Key(_Num(integer=True, ge=1), 1, "frames", doc="flush the output file every this many "
+                            "snapshots"),
     },
     "run": {
-        "periods": _Key(_POS, 2.0, "T", optional=True),
-        "t_end": _Key(_POS, None, "s", optional=True),
+        "periods": _Key(_POS, 2.0, "T", optional=True, doc="simulated time in periods; only with a periodic "
+                        "(harmonic) motion"),
+        "t_end": _Key(_POS, None, "s", optional=True, doc="simulated time in seconds; if given it wins (`periods` "
+                      "becomes none)"),
         "device": _Key(_Str("'auto', 'cpu', 'cuda' or 'cuda:K' (K an integer >= 0)",
-                            r"auto|cpu|cuda|cuda:\d+"), "auto"),
-        "seed": _Key(_Num(integer=True, ge=0, le=2**63 - 1), 0),  # stored as an HDF5 int64 attribute
-        "lattice_noise": _Key(_Num(ge=0.0, le=0.2), 0.0, "dr"),
-        "settle_time": _Key(_NONNEG, 0.0, "s"),  # warpsph/settle.py
+                            r"auto|cpu|cuda|cuda:\d+"), "auto", doc="Warp device"),
+        # stored as an HDF5 int64 attribute
+        "seed": _Key(_Num(integer=True, ge=0, le=2**63 - 1), 0, doc="random seed (lattice noise)"),
+        "lattice_noise": _Key(_Num(ge=0.0, le=0.2), 0.0, "dr", doc="random displacement of the initial lattice, "
+                              "uniform in ±x·dr per component (paper: 0.01)"),
+        "settle_time": _Key(_NONNEG, 0.0, "s", doc="before t = 0, run the scheme this long with the tank held at its "
+                            "t = 0 acceleration and the velocities damped, then start from rest (see `settle_time` "
+                            "below, warpsph/settle.py)"),
     },
 }
 
