@@ -219,8 +219,14 @@ def cmd_ballistic(args):
 
 
 def cmd_cases(args):
-    from warpsph.config import list_cases
+    from warpsph.config import SCHEMA, list_cases
 
+    if args.keys is not None:  # the key tables of docs/cases.md, from the same SCHEMA
+        from warpsph.case_keys import schema_text
+
+        tables = list(SCHEMA) if args.keys == "" else [args.keys]
+        print("\n\n".join(schema_text(t) for t in tables))
+        return 0
     cases = list_cases()
     w = max(map(len, cases), default=0)
     for name, desc in cases.items():
@@ -299,7 +305,10 @@ def build_parser():
             mod.register(sub)
         except ImportError:
             pass
-    c = sub.add_parser("cases", help="list the shipped cases (name and description)")
+    c = sub.add_parser("cases", help="list the shipped cases (name and description), or the case keys")
+    c.add_argument("--keys", nargs="?", const="", metavar="TABLE",
+                   help="print every key of the case format (of one table: numerics, motion, ...) with its allowed "
+                        "values, default, unit and description")
     c.set_defaults(func=cmd_cases)
     _formatter_everywhere(p)
     return p
