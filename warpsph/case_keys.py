@@ -36,6 +36,11 @@ def toml_value(v: Any) -> str:
     return repr(v)
 
 
+def _unit(unit: str) -> str:
+    """SCHEMA's ASCII unit (kg/m^3, also in error messages) with superscripts; '–' for none."""
+    return unit.replace("^2", "²").replace("^3", "³") or "–"
+
+
 def _cell(text: str) -> str:
     """Text for a cell of a Markdown table: a '|' would end the cell, a '\\' would escape the next character."""
     return text.replace("\\", "\\\\").replace("|", "\\|")
@@ -52,7 +57,7 @@ def schema_markdown(table: str) -> str:
     for key, spec in _keys(table).items():
         default = "none" if spec.default is None else _code(toml_value(spec.default))  # none is no TOML value
         rows.append(f"| {_code(key)} | {_cell(spec.allowed)} | {default} "
-                    f"| {_cell(spec.unit) or '–'} | {_cell(spec.doc)} |")
+                    f"| {_cell(_unit(spec.unit))} | {_cell(spec.doc)} |")
     return "\n".join(rows)
 
 
@@ -60,7 +65,7 @@ def schema_text(table: str, width: int = 100) -> str:
     """The same table for a terminal: ``key = default  [unit]  allowed`` and the description indented below."""
     lines = [f"[{table}]"]
     for key, spec in _keys(table).items():
-        unit = f"  [{spec.unit}]" if spec.unit else ""
+        unit = f"  [{_unit(spec.unit)}]" if spec.unit else ""
         lines.append(f"  {key} = {toml_value(spec.default)}{unit}  ({spec.allowed})")
         lines += textwrap.wrap(spec.doc, width, initial_indent=" " * 6, subsequent_indent=" " * 6)
     return "\n".join(lines)

@@ -23,8 +23,10 @@ Public API::
     case.dr, case.nx, case.dx, case.h, case.U_max, case.dE, case.dP,
     case.run_end_time, ...         # derived helpers (see Case)
 
-The schema (``SCHEMA``) is the single source of truth for keys, defaults and
-allowed ranges; the dataclasses below mirror it field by field.
+The schema (``SCHEMA``) is the single source of truth for keys, defaults,
+allowed ranges, units and descriptions (the key tables of docs/cases.md are
+written from it, warpsph/case_keys.py); the dataclasses below mirror it field
+by field.
 """
 
 from __future__ import annotations
@@ -470,7 +472,7 @@ SCHEMA: dict[str, dict[str, _Key]] = {
                                  "component of δu (see `shifting_surface` below, docs/shifting.md)"),
         "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05, doc='τ_t of `shifting_surface = "truncated"`: the '
                                     "|Γ_i| h (0 for a full support, ≈ 0.7 at a flat surface) from which the whole "
-                                    "component along Γ_i is removed"),
+                                    "component along Γ_i is removed (docs/shifting.md)"),
         "cfl_c": _Key(_POS, 1.5, doc="Δt_c = cfl_c h / c0 (38)"),
         "cfl_v": _Key(_POS, 0.125, doc="Δt_v = cfl_v h² / (ν + ν_T) (38)"),
         "cfl_a": _Key(_POS, 0.5, doc="Δt_a = cfl_a sqrt(h / |a|) (38)"),
