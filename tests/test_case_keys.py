@@ -78,3 +78,16 @@ def test_cases_keys_unknown_table_is_one_line(capsys):
     assert main(["cases", "--keys", "numeric"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'numeric'" in err and "numerics" in err
+
+
+def test_a_new_key_is_one_line_in_schema(monkeypatch):
+    # a key added to SCHEMA (here a made-up one) makes its table stale, and --write gives it its row
+    from warpsph import config
+
+    numerics = dict(config.SCHEMA["numerics"])
+    numerics["shifting_law"] = config._Key(config._Enum("a", "b"), "a", doc="the law of the shifting velocity")
+    monkeypatch.setitem(config.SCHEMA, "numerics", numerics)
+    text, stale = update_doc(_doc())
+    assert stale == ["numerics"]
+    assert "| `shifting_law` | one of 'a', 'b' | `\"a\"` | – | the law of the shifting velocity |\n<!-- /keys:numerics -->" \
+        in text
