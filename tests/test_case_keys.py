@@ -89,5 +89,5 @@ def test_a_new_key_is_one_line_in_schema(monkeypatch):
     monkeypatch.setitem(config.SCHEMA, "numerics", numerics)
     text, stale = update_doc(_doc())
     assert stale == ["numerics"]
-    assert "| `shifting_law` | one of 'a', 'b' | `\"a\"` | – | the law of the shifting velocity |\n<!-- /keys:numerics -->" \
-        in text
+    row = "| `shifting_law` | one of 'a', 'b' | `\"a\"` | – | the law of the shifting velocity |"
+    assert row + "\n<!-- /keys:numerics -->" in text
