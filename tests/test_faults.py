@@ -249,6 +249,36 @@ def test_early_ctrl_c_leaves_no_traceback_and_no_running_file(tmp_path, delay):
         assert _contents(out)[1]["status"] == "interrupted"
 
 
+# sitecustomize of the child below: SIGINT at the first Python call in the file WARPSPH_TEST_SIGINT_IN, as a Ctrl-C
+# that lands while that module is imported
+SIGINT_IN_IMPORT = """
+import os, signal, sys
+_where = os.environ["WARPSPH_TEST_SIGINT_IN"]
+def _profile(frame, event, arg):
+    if event == "call" and frame.f_code.co_filename.endswith(_where):
+        sys.setprofile(None)
+        sys.stderr.write("sigint sent\\n")
+        signal.raise_signal(signal.SIGINT)
+sys.setprofile(_profile)
+"""
+
+
+@pytest.mark.parametrize("where", ["datetime.py", "h5py/__init__.py", "warp/__init__.py"])
+def test_a_ctrl_c_inside_an_import_stops_the_run_without_a_traceback(tmp_path, where):
+    """numpy's core imports datetime from C, which turns a KeyboardInterrupt into an ImportError: raised there,
+    the Ctrl-C became a traceback (or, where a library catches ImportError, was lost and the run went on)."""
+    (tmp_path / "sitecustomize.py").write_text(SIGINT_IN_IMPORT)
+    env = dict(os.environ, WARPSPH_TEST_SIGINT_IN=where,
+               PYTHONPATH=os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")])))
+    out = str(tmp_path / "i.h5")
+    p = subprocess.run([sys.executable, "-m", "warpsph", "run", *RUN, "--out", out], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert "sigint sent" in p.stderr, f"{where} was not imported by the run; pick another module"
+    assert "Traceback" not in p.stderr, p.stderr
+    assert p.returncode == 130, p.stderr
+    assert not os.path.exists(out)
+
+
 def test_a_signal_between_the_open_and_the_first_step_leaves_a_resumable_file(tmp_path, monkeypatch):
     """The window a timed Ctrl-C hits only by chance: the file is open, no step has run. The run takes its first
     step (the sample the budget is referred to), stops as interrupted with a checkpoint, and resumes."""

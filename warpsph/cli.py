@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import signal
@@ -29,6 +30,31 @@ def _load(args):
 
 # exit codes (README, docs/output.md)
 EXIT_COMPLETE, EXIT_FAILED, EXIT_USAGE, EXIT_RESUMABLE, EXIT_SIGNAL = 0, 1, 2, 3, 130
+
+
+class SignalHold:
+    """Signals kept, never raised: SIGINT from the first line of main() until the command starts its work, and
+    SIGTERM too while a run builds its model.
+
+    A KeyboardInterrupt raised while a module is imported can come out as an ImportError: a C extension whose init
+    imports another module (numpy's core imports datetime) turns the error it gets into one. Then a traceback
+    reaches the user, or a library's ``except ImportError`` swallows the Ctrl-C and a run goes on to its end. Held,
+    the signal is only noted; the command looks at ``signum`` once its imports (and, for ``run``, the model
+    build and Warp's kernel loads) are done, and stops there."""
+
+    def __init__(self, *signals):
+        self.signum = None
+        self._old = {s: signal.signal(s, self._note) for s in signals}
+
+    def _note(self, signum, frame):
+        if self.signum is None:
+            self.signum = signum
+
+    def release(self):
+        """Give the signals back to the handlers they had (idempotent)."""
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        self._old = {}
 
 
 class UsageError(ValueError):
@@ -137,18 +163,19 @@ def _run(args, case, out, lock):
         from warpsph.replay import RerunLogger
 
         rr = RerunLogger(path=args.rerun if isinstance(args.rerun, str) else None, field=args.rerun_field)
-    early = []  # a signal while the model is built and Warp loads its kernels: kept, never raised inside them
-    old = {s: signal.signal(s, lambda signum, frame: early.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    held = getattr(args, "held", None) or SignalHold(signal.SIGINT)  # main() holds SIGINT since its first line
+    term = SignalHold(signal.SIGTERM)  # and SIGTERM is kept too while Warp loads its kernels
     try:
         sim = Simulation(case, out=out, device=args.device or "auto", resume=bool(args.resume), quiet=args.quiet,
                          capture=None if args.capture is None else args.capture == "on", rerun=rr,
                          max_steps=args.max_steps, pipeline=None if args.pipeline is None else args.pipeline == "on",
                          lock=lock)
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-    if early:
-        print(f"warpsph: stopped by {signal.Signals(early[0]).name} before the run started; nothing was written",
+    finally:  # from here a signal goes to the run's own handler (Simulation.advance)
+        term.release()
+        held.release()
+    signum = held.signum or term.signum
+    if signum is not None:
+        print(f"warpsph: stopped by {signal.Signals(signum).name} before the run started; nothing was written",
               file=sys.stderr)
         return EXIT_SIGNAL
     _warn_cpu_time(sim, args.quiet)
@@ -314,20 +341,52 @@ def build_parser():
     return p
 
 
+# the modules each command imports, loaded while main() holds the signals (SignalHold)
+_PRELOAD = {"run": ("warpsph.config", "warpsph.io_hdf5", "warpsph.simulation"), "analyze": ("warpsph.analysis",),
+            "ballistic": ("warpsph.config", "warpsph.ballistic"), "cases": ("warpsph.config",),
+            "replay": ("warpsph.replay",), "plot": ("warpsph.plot",), "study": ("warpsph.study",),
+            "export": ("warpsph.export",)}
+
+
 def main(argv=None):
     """Run a command; every input or environment error ends in one line on stderr and its exit code."""
-    try:  # a Ctrl-C may come while numpy, h5py or Warp load, before the run's own handler is installed
+    held = SignalHold(signal.SIGINT)  # a Ctrl-C while numpy, h5py or Warp load: kept, never raised inside them
+    try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if args.cmd is None:  # `warpsph` alone: the help, with the usage's exit status
             parser.print_help(sys.stderr)
             return EXIT_USAGE
+        for name in _PRELOAD.get(args.cmd, ()):
+            importlib.import_module(name)
+        if held.signum is None and args.cmd == "run":
+            args.held = held  # held on through the model build: `_run` releases it
+            return args.func(args)
+        held.release()
+        if held.signum is not None:
+            raise KeyboardInterrupt
         return args.func(args)
     except KeyboardInterrupt:
         print("warpsph: interrupted before the run started; nothing was written", file=sys.stderr)
         return EXIT_SIGNAL
     except Exception as e:  # noqa: BLE001 - sorted by kind below
+        if _interrupted_import(e):
+            print("warpsph: interrupted before the run started; nothing was written", file=sys.stderr)
+            return EXIT_SIGNAL
         return _error_exit(e)
+    finally:
+        held.release()
+
+
+def _interrupted_import(e):
+    """An error that a Ctrl-C turned into another while a module was imported (see SignalHold)."""
+    seen = set()
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
 
 
 def _error_exit(e):
