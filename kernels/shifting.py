@@ -64,6 +64,17 @@ def remove_truncation_component(prm: SPHParams, d: wp.vec2, gamma: wp.vec2, flag
     return d - w * wp.dot(d, gh) * gh
 
 
+@wp.func
+def shift_coefficient(prm: SPHParams, umax: float):
+    """Ma l c0 = U l of (37). The paper's U is the case's velocity scale U_max; numerics.shifting_velocity =
+    "local" takes U_i = min(U_max, κ max_j |u_ij|) instead, the flow's own velocity scale at the particle: of the
+    order of U_max where the flow deforms the arrangement and zero where it does not (the tank at rest), where the
+    case's U_max pins the particles to the lattice and amplifies the disorder (docs/shifting.md)."""
+    if prm.shift_local > 0.0:
+        return prm.shift_coef * wp.min(1.0, prm.shift_local * umax)
+    return prm.shift_coef
+
+
 @wp.kernel
 def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.array(dtype=wp.vec2),
                       gamma: wp.array(dtype=wp.vec2), fs: wp.array(dtype=int), off: wp.array(dtype=int),
@@ -72,7 +83,7 @@ def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.arr
     i = wp.tid()
     d = wp.vec2(0.0, 0.0)
     if prm.shifting != 0 and prm.scheme != SCHEME_LES_SPH:
-        d = -prm.shift_coef * shift_sum[i]
+        d = -shift_coefficient(prm, uij_max[i]) * shift_sum[i]
         f = fs[i]
         if off[i] != 0:
             d = wp.vec2(0.0, 0.0)

@@ -112,3 +112,28 @@ def test_shifting_takes_energy_out_through_the_first_period(heave_case):
     assert s["E_diss"][-1] < -1.0 * dE  # the impacts happened
     assert s["E_shift"].max() <= 5e-5 * dE
     assert np.abs(s["eps"]).max() < 1e-3 * dE
+
+
+def test_local_velocity_scale_is_the_law_with_the_flows_own_U(device, heave_case):
+    """numerics.shifting_velocity = "local": at every interior particle δu_i is (37) with U_max replaced by
+    U_i = min(U_max, κ max_j |u_ij|), then the cap β max_j |u_ij| (host evaluation from the raw sum, to 1e-4 of the
+    largest δu); on the block's velocities (0.05 m/s) U_i < U_max at a sizeable share of the particles, so a law
+    that keeps U_max fails."""
+    kappa = 2.0
+    m, f = _block(device, heave_case, **{"numerics.shifting_velocity": "local",
+                                         "numerics.shifting_local_factor": kappa})
+    case_u_max = float(m.params.shift_coef) / float(m.params.l_filter)
+    x, u = f["x"].astype(np.float64), f["u"].astype(np.float64)
+    r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    np.fill_diagonal(r, np.inf)
+    du = np.linalg.norm(u[:, None, :] - u[None, :, :], axis=2)
+    uij_max = np.where(r < 2 * float(m.params.h), du, 0.0).max(axis=1)
+    u_i = np.minimum(case_u_max, kappa * uij_max)
+    host = -(u_i * float(m.params.l_filter))[:, None] * f["shift_sum"].astype(np.float64)
+    mag = np.linalg.norm(host, axis=1)
+    cap = 0.5 * uij_max
+    host *= np.where(mag > cap, cap / np.where(mag > 0.0, mag, 1.0), 1.0)[:, None]
+    inner = f["fs"] == 0
+    scale = np.abs(host[inner]).max()
+    assert np.abs(f["ds"][inner] - host[inner]).max() < 1e-4 * scale
+    assert np.mean(u_i[inner] < 0.9 * case_u_max) > 0.2

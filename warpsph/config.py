@@ -441,6 +441,8 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "ale_free_surface": _Key(_Bool(), True),
         "shifting_surface": _Key(_Enum("flagged", "truncated"), "flagged"),  # docs/shifting.md
         "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05),  # docs/shifting.md
+        "shifting_velocity": _Key(_Enum("case", "local"), "case"),  # U of (37)'s U l; docs/shifting.md
+        "shifting_local_factor": _Key(_Num(gt=0.0, le=1000.0), 30.0),  # κ of U_i = min(U_max, κ max|u_ij|)
         "cfl_c": _Key(_POS, 1.5),
         "cfl_v": _Key(_POS, 0.125),
         "cfl_a": _Key(_POS, 0.5),
@@ -629,6 +631,8 @@ class Numerics:
     ale_free_surface: bool
     shifting_surface: str
     shifting_truncation: float
+    shifting_velocity: str
+    shifting_local_factor: float
     cfl_c: float
     cfl_v: float
     cfl_a: float
