@@ -1,6 +1,7 @@
 """Particle shifting velocity, paper eq. (37), with the free-surface treatment of spec §2.7 item 5.
 
     δu_i* = −Ma l c0 Σ_j [1 + R (W_ij/W(Δr))^n] ∇_i W_ij V_j      (raw sum from the gradients pass)
+      Ma l c0 = U l: U = U_max of the case, or numerics.shifting_velocity = "local": U_i = min(U_max, κ max_j |u_ij|)
     λ_i < λ_noshift, or a free-surface particle with under 1/3 of a full support:  δu_i = 0   (decided at stage 0)
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
       or, numerics.shifting_surface = "truncated": δu_i − w_i (δu_i·Γ̂_i) Γ̂_i at every particle, Γ_i = Σ_j ∇W_ij V_j,

@@ -22,8 +22,9 @@ def _rest_case(heave_case, N, t_end, **extra):
     return heave_case(**{"numerics.N": N, "run.t_end": t_end, **REST, **extra})
 
 
-def _run_max(device, case):
-    """The largest speed of any particle over the run in √(gH), every 10 steps."""
+def _run_max(device, case, t_from=0.0, wall_gap=0.0):
+    """The largest speed of any particle over the run in √(gH), every 10 steps; from t_from on and beyond
+    wall_gap of the lateral walls if given."""
     m = build_model(case, device)
     st = State(m)
     sol = SolverDeltaLES(m, t_end=case.run_end_time)
@@ -32,11 +33,12 @@ def _run_max(device, case):
     while float(st.t.numpy()[0]) < case.run_end_time * (1.0 - 1e-12):
         for _ in range(10):
             sol.step(st)
-        u = st.u.numpy()[: m.n_fluid]
+        u, x = st.u.numpy()[: m.n_fluid], st.x.numpy()[: m.n_fluid, 0]
+        u = u[(x > wall_gap) & (x < case.tank.L - wall_gap)]
         s = float(np.sqrt((u * u).sum(axis=1)).max()) / c
-        if s > worst:
+        if s > worst and float(st.t.numpy()[0]) >= t_from:
             worst, t_worst = s, float(st.t.numpy()[0])
-    print(f"largest speed of any particle over the run {worst * 100:.2f} % sqrt(gH) at t = {t_worst:.3f} s")
+    print(f"largest speed of any particle from {t_from} s on {worst * 100:.2f} % sqrt(gH) at t = {t_worst:.3f} s")
     return worst
 
 
@@ -100,3 +102,16 @@ def test_rest_holds_with_wetted_dummies(device, heave_case):
     2026-12-18: 1.54 % at t = 0.077 s; with every dummy whole 4.12 % at 0.054 s)."""
     worst = _run_max(device, _rest_case(heave_case, 12, 0.5, **{"numerics.wall_dummies": "wetted"}))
     assert worst < RUN_BOUND_WETTED
+
+
+@pytest.mark.slow
+def test_rest_holds_with_the_local_shifting_scale(device, heave_case):
+    """numerics.shifting_velocity = "local" (the coefficient of (37) on U_i = min(U_max, κ max_j |u_ij|) instead of
+    the case's U_max, docs/shifting.md) with the wetted dummies, N = 12 over 1 s: beyond 4Δr of the lateral walls
+    every particle stays under 0.5 % √(gH) from 0.2 s on — the shifting's current is gone. (The wall–surface
+    corners still ring at up to 0.7 % there, docs/initial_state.md, so the bound is not asserted for them.)
+    Measured (CPU, 2026-12-18): 0.23 % (local, κ = 30); with the case's U_max 1.32 % at 1 s, growing."""
+    ov = {"numerics.wall_dummies": "wetted", "numerics.shifting_velocity": "local"}
+    case = _rest_case(heave_case, 12, 1.0, **ov)
+    worst = _run_max(device, case, t_from=0.2, wall_gap=4.0 * case.dr)
+    assert worst < 0.005
