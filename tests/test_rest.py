@@ -110,7 +110,8 @@ def test_rest_holds_with_the_local_shifting_scale(device, heave_case):
     the case's U_max, docs/shifting.md) with the wetted dummies, N = 12 over 1 s: beyond 4Δr of the lateral walls
     every particle stays under 0.5 % √(gH) from 0.2 s on — the shifting's current is gone. (The wall–surface
     corners still ring at up to 0.7 % there, docs/initial_state.md, so the bound is not asserted for them.)
-    Measured (CPU, 2026-12-18): 0.23 % (local, κ = 30); with the case's U_max 1.32 % at 1 s, growing."""
+    Measured (CPU, 2026-12-18): 0.23 % (local, κ = 30); with the case's U_max 1.32 % at 1 s, growing. At N = 24 the
+    current comes back with the local scale too (3.7 % at 0.75 s, docs/shifting.md): this holds N = 12 only."""
     ov = {"numerics.wall_dummies": "wetted", "numerics.shifting_velocity": "local"}
     case = _rest_case(heave_case, 12, 1.0, **ov)
     worst = _run_max(device, case, t_from=0.2, wall_gap=4.0 * case.dr)
