@@ -473,6 +473,12 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05, doc='τ_t of `shifting_surface = "truncated"`: the '
                                     "|Γ_i| h (0 for a full support, ≈ 0.7 at a flat surface) from which the whole "
                                     "component along Γ_i is removed (docs/shifting.md)"),
+        "shifting_velocity": _Key(_Enum("case", "local"), "case", doc="the velocity scale U of the coefficient "
+                                  "U l of (37): `case` the case's U_max (ωA in the heave; the paper's), `local` U_i = min(U_max, κ max_j "
+                                  "|u_ij|) per particle, the flow's own scale, zero where the fluid does not deform "
+                                  "(the tank at rest; docs/shifting.md)"),
+        "shifting_local_factor": _Key(_Num(gt=0.0, le=1000.0), 30.0, doc='κ of `shifting_velocity = "local"`: '
+                                      "U_i = min(U_max, κ max_j |u_ij|) (docs/shifting.md)"),
         "cfl_c": _Key(_POS, 1.5, doc="Δt_c = cfl_c h / c0 (38)"),
         "cfl_v": _Key(_POS, 0.125, doc="Δt_v = cfl_v h² / (ν + ν_T) (38)"),
         "cfl_a": _Key(_POS, 0.5, doc="Δt_a = cfl_a sqrt(h / |a|) (38)"),
@@ -701,6 +707,8 @@ class Numerics:
     ale_free_surface: bool
     shifting_surface: str
     shifting_truncation: float
+    shifting_velocity: str
+    shifting_local_factor: float
     cfl_c: float
     cfl_v: float
     cfl_a: float
