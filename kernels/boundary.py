@@ -11,7 +11,7 @@ import warp as wp
 
 from .motion import stage_g_eff
 from .neighbors import lane_query
-from .sph import SPHParams, eos_density, wall_gaps, wall_normal, wendland_w
+from .sph import SPHParams, eos_density, member_of, wall_gaps, wall_normal, wendland_w
 
 wp.set_module_options({"enable_backward": False})
 
@@ -47,7 +47,7 @@ def dummy_gather(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u:
     a.srw = wp.vec2(0.0, 0.0)
     a.su = wp.vec2(0.0, 0.0)
     qp, qr = lane_query(prm, xw, lane, n_lanes)
-    for j in wp.hash_grid_query(grid, qp, qr):
+    for j in wp.hash_grid_query(grid, qp, qr, member_of(prm, w)):
         if j < prm.n_fluid:
             rwf = xw - x[j]
             r = wp.length(rwf)
@@ -64,7 +64,7 @@ def dummy_gather(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u:
 def dummy_finish(prm: SPHParams, w: int, a: WallSums, u: wp.array(dtype=wp.vec2), rho: wp.array(dtype=float),
                  p: wp.array(dtype=float), kin: wp.array2d(dtype=wp.float64), stage: int):
     """p_w, ρ_w, ũ_w from the sums (a dummy without fluid neighbours gets p = 0 and ũ = 0)."""
-    g_eff = stage_g_eff(prm.g, kin, stage)
+    g_eff = stage_g_eff(prm.g, kin, stage, member_of(prm, w))
     pw = float(0.0)
     uw = wp.vec2(0.0, 0.0)
     if a.s > 0.0:
@@ -118,7 +118,8 @@ def ghost_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
     k = wp.tid()
     w = prm.n_fluid + k
     xI = image[k]
-    g_eff = stage_g_eff(prm.g, kin, stage)
+    mb = member_of(prm, w)
+    g_eff = stage_g_eff(prm.g, kin, stage, mb)
     A = wp.mat33(0.0)
     fp = wp.vec3(0.0, 0.0, 0.0)  # Σ V W q p
     fux = wp.vec3(0.0, 0.0, 0.0)
@@ -126,7 +127,7 @@ def ghost_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
     s = float(0.0)
     sp = float(0.0)
     su = wp.vec2(0.0, 0.0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xI[0], xI[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(xI[0], xI[1], 0.0), prm.support, mb):
         if j < prm.n_fluid:
             d = x[j] - xI
             r = wp.length(d)
@@ -158,10 +159,11 @@ def ghost_wall_update(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2
 
 
 @wp.func
-def fluid_fill(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), vol: wp.array(dtype=float), q: wp.vec2):
-    """Σ_f W(q − x_f) V_f over the fluid particles."""
+def fluid_fill(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), vol: wp.array(dtype=float), q: wp.vec2,
+               member: int):
+    """Σ_f W(q − x_f) V_f over the fluid particles of `member`."""
     s = float(0.0)
-    for j in wp.hash_grid_query(grid, wp.vec3(q[0], q[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(q[0], q[1], 0.0), prm.support, member):
         if j < prm.n_fluid:
             r = wp.length(x[j] - q)
             if r < prm.support:
@@ -192,8 +194,9 @@ def dummy_wetness(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), m
     yr = -xw[1]
     if xw[1] > 0.5 * prm.D:
         yr = 2.0 * prm.D - xw[1]
-    s = fluid_fill(prm, grid, x, vol, xw) + fluid_fill(prm, grid, x, vol, wp.vec2(xr, xw[1]))
-    s += fluid_fill(prm, grid, x, vol, wp.vec2(xw[0], yr)) + fluid_fill(prm, grid, x, vol, wp.vec2(xr, yr))
+    mb = member_of(prm, w)
+    s = fluid_fill(prm, grid, x, vol, xw, mb) + fluid_fill(prm, grid, x, vol, wp.vec2(xr, xw[1]), mb)
+    s += fluid_fill(prm, grid, x, vol, wp.vec2(xw[0], yr), mb) + fluid_fill(prm, grid, x, vol, wp.vec2(xr, yr), mb)
     phi = wp.clamp(3.0 * s - 1.0, 0.0, 1.0)
     vol[w] = phi * mass[w] / prm.rho0
 

@@ -8,6 +8,8 @@ Summed, the power columns obey exactly
 """
 import warp as wp
 
+from .motion import N_KIN_C
+
 wp.set_module_options({"enable_backward": False})
 
 # Columns of the per-particle sum array (names for the host in SUM_COLUMNS, same order)
@@ -70,53 +72,62 @@ W_BASE = wp.constant(14)  # tank on a spring: the work of the base excitation
 WORK_COLUMNS = ["W_V", "W_Vturb", "W_delta", "W_shift", "W_B", "W_NF", "W_ext", "W_ext_dyn", "W_RFF", "W_contact",
                 "W_AV", "W_shift_rho", "W_shift_g", "W_damper", "W_base"]
 N_WORK = len(WORK_COLUMNS)
+N_SUM_C = wp.constant(N_SUM)
+N_MAX_C = wp.constant(N_MAX)
+N_WORK_C = wp.constant(N_WORK)
 
 
 @wp.func
 def stage_powers(sums: wp.array2d(dtype=wp.float64), kin: wp.array2d(dtype=wp.float64), s: int, g: wp.float64,
-                 col: int):
-    """Power of work column `col` at stage s (W/m)."""
-    a = kin[s, 3]
-    v = kin[s, 2]
+                 col: int, member: int):
+    """Power of work column `col` of `member` at stage s (W/m): its sums are the columns member·N_SUM + SUM_*,
+    its kinematics member·N_KIN + k."""
+    o = member * N_SUM_C
+    ok = member * N_KIN_C
+    a = kin[s, ok + 3]
+    v = kin[s, ok + 2]
     if col == W_V:
-        return sums[s, SUM_PV]
+        return sums[s, o + SUM_PV]
     if col == W_VT:
-        return sums[s, SUM_PVT]
+        return sums[s, o + SUM_PVT]
     if col == W_D:
-        return sums[s, SUM_PD]
+        return sums[s, o + SUM_PD]
     if col == W_S:
-        return sums[s, SUM_PS]
+        return sums[s, o + SUM_PS]
     if col == W_B:
-        return sums[s, SUM_PB]
+        return sums[s, o + SUM_PB]
     if col == W_NF:
-        return -a * sums[s, SUM_MV]  # P_NF = −a_tank M v̂_G   (31)
+        return -a * sums[s, o + SUM_MV]  # P_NF = −a_tank M v̂_G   (31)
     if col == W_EXT:
-        return v * (sums[s, SUM_FDYN] + sums[s, SUM_MASS] * (g + a))  # P_ext = v_tank F_y
+        return v * (sums[s, o + SUM_FDYN] + sums[s, o + SUM_MASS] * (g + a))  # P_ext = v_tank F_y
     if col == W_EXTD:
-        return v * sums[s, SUM_FDYN]  # P_ext^dyn = v_tank M dv̂_G/dt   (26)
+        return v * sums[s, o + SUM_FDYN]  # P_ext^dyn = v_tank M dv̂_G/dt   (26)
     if col == W_CT:
-        return sums[s, SUM_PCT]
+        return sums[s, o + SUM_PCT]
     if col == W_AV:
-        return sums[s, SUM_PAV]
+        return sums[s, o + SUM_PAV]
     if col == W_SR:
-        return sums[s, SUM_PSR]
+        return sums[s, o + SUM_PSR]
     if col == W_SG:
-        return sums[s, SUM_PSG]
+        return sums[s, o + SUM_PSG]
     if col == W_DAMP:
-        return kin[s, 6]
+        return kin[s, ok + 6]
     if col == W_BASE:
-        return kin[s, 7]
-    return sums[s, SUM_RFF]
+        return kin[s, ok + 7]
+    return sums[s, o + SUM_RFF]
 
 
 @wp.kernel
 def accumulate_work(stage_sum: wp.array2d(dtype=wp.float64), kin: wp.array2d(dtype=wp.float64), stage: int,
                     b: wp.float64, g: wp.float64, dt: wp.array(dtype=wp.float64), work: wp.array(dtype=wp.float64)):
-    """W_X += b_s Δt P_X(stage s): the powers integrated with the RK4 weights (spec §4.6)."""
-    col = wp.tid()
-    work[col] = work[col] + b * dt[0] * stage_powers(stage_sum, kin, stage, g, col)
+    """W_X += b_s Δt P_X(stage s) of member m (work[m·N_WORK + X]): the powers integrated with the RK4 weights
+    (spec §4.6)."""
+    m, col = wp.tid()
+    k = m * N_WORK_C + col
+    work[k] = work[k] + b * dt[m] * stage_powers(stage_sum, kin, stage, g, col, m)
 
 
 def launch_accumulate_work(model, f, s, b, dt, work):
     """W_X += b Δt P_X(stage s) for every work column (b: the RK4 weight of stage s)."""
-    wp.launch(accumulate_work, N_WORK, inputs=[f.stage_sum, f.kin, s, wp.float64(b), model.params.g64, dt, work])
+    wp.launch(accumulate_work, (model.params.n_members, N_WORK),
+              inputs=[f.stage_sum, f.kin, s, wp.float64(b), model.params.g64, dt, work])

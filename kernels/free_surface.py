@@ -7,7 +7,7 @@ fs = 0: interior. The flags are computed at the first RK stage and frozen for th
 """
 import warp as wp
 
-from .sph import SPHParams
+from .sph import SPHParams, member_of
 
 wp.set_module_options({"enable_backward": False})
 
@@ -30,7 +30,7 @@ def detect_free_surface(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.ve
     tau = wp.vec2(-n[1], n[0])
     T = xi + prm.h * n
     covered = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support, member_of(prm, i)):
         if j == i:
             continue
         xj = x[j]
@@ -56,7 +56,7 @@ def mark_vicinity(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), f
         return
     xi = x[i]
     flag = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support, member_of(prm, i)):
         if j < prm.n_fluid and j != i:
             if fs_in[j] == 1:
                 if wp.length(x[j] - xi) < prm.support:

@@ -17,8 +17,8 @@ import warp as wp
 
 from .neighbors import lane_query
 from .turbulence import smagorinsky_delta_les, sps_closure
-from .sph import (SCHEME_LES_SPH, SPHParams, int_power, safe_inverse, strain_norm, sym_min_eig, wendland_grad,
-                  wendland_w)
+from .sph import (SCHEME_LES_SPH, SPHParams, int_power, member_of, safe_inverse, strain_norm, sym_min_eig,
+                  wendland_grad, wendland_w)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -78,7 +78,7 @@ def gradient_gather(
     a.umax = float(0.0)
     a.nn = int(0)
     qp, qr = lane_query(prm, xi, lane, n_lanes)
-    for j in wp.hash_grid_query(grid, qp, qr):
+    for j in wp.hash_grid_query(grid, qp, qr, member_of(prm, i)):
         if j == i:
             continue
         rij = xi - x[j]

@@ -41,14 +41,14 @@ def records_row(step: wp.array(dtype=int), dt: wp.array(dtype=wp.float64), every
 @wp.kernel
 def gauge_fill(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), vol: wp.array(dtype=float),
                xg: wp.array(dtype=float), dy: float, step: wp.array(dtype=int), dt: wp.array(dtype=wp.float64),
-               every: int, force: int, fill: wp.array2d(dtype=float)):
-    """φ(x_g, k dy) = Σ_j W V_j over the fluid, one thread per gauge and sample."""
+               every: int, force: int, member: int, fill: wp.array2d(dtype=float)):
+    """φ(x_g, k dy) = Σ_j W V_j over the fluid of batch member `member`, one thread per gauge and sample."""
     g, k = wp.tid()
     if not records_row(step, dt, every, force):
         return
     xp = wp.vec2(xg[g], float(k) * dy)
     s = float(0.0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xp[0], xp[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(xp[0], xp[1], 0.0), prm.support, member):
         if j < prm.n_fluid:
             r = wp.length(xp - x[j])
             if r < prm.support:
@@ -97,16 +97,16 @@ def wall_force(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: w
                mass: wp.array(dtype=float), mu_t: wp.array(dtype=float), tau: wp.array(dtype=wp.mat22),
                wall_mirror: wp.array(dtype=wp.mat22), side: wp.array2d(dtype=int), contact: wp.array(dtype=int),
                span: wp.array(dtype=wp.vec2), step: wp.array(dtype=int), dt: wp.array(dtype=wp.float64), every: int,
-               force: int, vals: wp.array2d(dtype=wp.float64)):
+               force: int, member: int, vals: wp.array2d(dtype=wp.float64)):
     """Dummy d's share of its walls' force: −Σ_i V_i (M^p + F^v)_id over its fluid neighbours (and, for a dummy
     of a first layer, contact[d] = its wall in the order of ``wall_gaps``, the contact spring on the particles whose
     projection lies in span[d]), into the columns side[d, 0] (x) and side[d, 1] (y) of vals (float64 per dummy,
-    reduced by the recorder)."""
+    reduced by the recorder). b counts the dummies of batch member `member` (0 in a solo run)."""
     b = wp.tid()
     if not records_row(step, dt, every, force):
         return
     nf = prm.n_fluid
-    d = nf + b
+    d = nf + member * prm.nb_member + b
     les = prm.scheme == SCHEME_LES_SPH
     nu = prm.mu / prm.rho0
     xd = x[d]
@@ -117,7 +117,7 @@ def wall_force(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2), u: w
     fx = wp.float64(0.0)
     fy = wp.float64(0.0)
     qp, qr = lane_query(prm, xd, 0, 1)
-    for i in wp.hash_grid_query(grid, qp, qr):
+    for i in wp.hash_grid_query(grid, qp, qr, member):
         if i >= nf:
             continue
         rij = x[i] - xd  # r_i − r_d: the RHS's pair seen from the fluid particle i

@@ -13,6 +13,8 @@ MOTION_NONE = wp.constant(0)
 MOTION_HARMONIC = wp.constant(1)
 MOTION_CONSTANT = wp.constant(2)
 MOTION_TABLE = wp.constant(3)
+N_KIN = 12  # columns of a member's stage kinematics: kin[s, m·N_KIN + k] (the tank on a spring's: kernels/sdof.py)
+N_KIN_C = wp.constant(N_KIN)
 
 
 @wp.struct
@@ -71,21 +73,24 @@ def tank_kinematics(m: MotionParams, t: wp.float64):
 @wp.kernel
 def stage_kinematics(m: MotionParams, t: wp.array(dtype=wp.float64), dt: wp.array(dtype=wp.float64),
                      c: wp.float64, stage: int, kin: wp.array2d(dtype=wp.float64)):
-    """Tank state at the RK stage time t_s = t_n + c Δt, written to kin[stage] = (t_s, y, v, a)."""
-    ts = t[0] + c * dt[0]
+    """Tank state of member b (one thread each) at its RK stage time t_s = t_n + c Δt, written to
+    kin[stage, b·N_KIN : b·N_KIN + 4] = (t_s, y, v, a)."""
+    b = wp.tid()
+    ts = t[b] + c * dt[b]
     k = tank_kinematics(m, ts)
-    kin[stage, 0] = ts
-    kin[stage, 1] = k[0]
-    kin[stage, 2] = k[1]
-    kin[stage, 3] = k[2]
+    o = b * N_KIN_C
+    kin[stage, o] = ts
+    kin[stage, o + 1] = k[0]
+    kin[stage, o + 2] = k[1]
+    kin[stage, o + 3] = k[2]
 
 
 @wp.func
-def stage_g_eff(g: float, kin: wp.array2d(dtype=wp.float64), stage: int):
-    """Body force per unit mass in the tank frame: g_eff = −(g + a_tank) ĵ (paper eq. 2, 22)."""
-    return wp.vec2(0.0, -(g + float(kin[stage, 3])))
+def stage_g_eff(g: float, kin: wp.array2d(dtype=wp.float64), stage: int, member: int):
+    """Body force per unit mass in the tank frame of `member`: g_eff = −(g + a_tank) ĵ (paper eq. 2, 22)."""
+    return wp.vec2(0.0, -(g + float(kin[stage, member * N_KIN_C + 3])))
 
 
 def launch_stage_kinematics(model, f, t, dt, c, s):
-    """y, v, a of the imposed tank motion at t_s = t_n + c Δt into f.kin[s]."""
-    wp.launch(stage_kinematics, 1, inputs=[model.motion, t, dt, c, s, f.kin])
+    """y, v, a of the imposed tank motion at t_s = t_n + c Δt into f.kin[s], for every member."""
+    wp.launch(stage_kinematics, model.params.n_members, inputs=[model.motion, t, dt, c, s, f.kin])

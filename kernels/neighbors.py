@@ -16,7 +16,7 @@ Which layout a run uses (lanes, m) is decided once, by ``neighbour_layout`` when
 (warpsph.model.build_model), from the case's numerics, the particle counts and the device."""
 import warp as wp
 
-from .sph import SPHParams
+from .sph import SPHParams, member_of
 
 wp.set_module_options({"enable_backward": False})
 
@@ -101,7 +101,7 @@ def count_neighbors(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2),
     i = wp.tid()
     xi = x[i]
     n = int(0)
-    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support):
+    for j in wp.hash_grid_query(grid, wp.vec3(xi[0], xi[1], 0.0), prm.support, member_of(prm, i)):
         if j != i:
             if wp.length(xi - x[j]) < prm.support:
                 n += 1
@@ -109,6 +109,9 @@ def count_neighbors(prm: SPHParams, grid: wp.uint64, x: wp.array(dtype=wp.vec2),
 
 
 def launch_build_grid(model, f, x):
-    """The stage's neighbour grid over the positions x of all particles (StageFields f)."""
+    """The stage's neighbour grid over the positions x of all particles (StageFields f). A batch's members share
+    the tank's coordinates and are the grid's groups (model.member): a query with a member's group visits that
+    member's points only, in index order within a cell, so each member's neighbour sums run in the order of its
+    solo run. A solo run builds without groups (a grouped query of an ungrouped grid visits every point)."""
     wp.launch(positions_to_points, model.n_total, inputs=[x, f.points])
-    f.grid.build(f.points, model.params.cell)
+    f.grid.build(f.points, model.params.cell, groups=model.member if model.members > 1 else None)

@@ -11,26 +11,33 @@ The dummy particles never move and are never reordered.
 """
 import warp as wp
 
-from .sph import SPHParams
+from .sph import SPHParams, member_of
 
 wp.set_module_options({"enable_backward": False})
 
 
 @wp.kernel
-def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, t: wp.array(dtype=wp.float64),
-              t_end: wp.float64, keys: wp.array(dtype=int), perm: wp.array(dtype=int)):
-    """keys[i] = row-major index of the Δr-bin of particle i (bins from (−Δr, −Δr), ncx per row); perm[i] = i.
-    Once the run has reached t_end, keys[i] = i: the sort is the identity, so the no-op steps a batch may run past
-    the end never change the slot order (the final sample does not depend on how the host batched the steps)."""
+def cell_keys(prm: SPHParams, x: wp.array(dtype=wp.vec2), ncx: int, ncy: int, t: wp.array(dtype=wp.float64),
+              t_end: wp.float64, t_stop: wp.array(dtype=wp.float64), keys: wp.array(dtype=int),
+              perm: wp.array(dtype=int)):
+    """keys[i] = row-major index of the Δr-bin of particle i (bins from (−Δr, −Δr), ncx per row, ncy rows);
+    perm[i] = i. Once its member has reached its end (t_end, or its own t_stop), keys[i] = i's slot in the member:
+    the sort is the identity, so the no-op steps a batch may run past the end never change the slot order (the
+    final sample does not depend on how the host batched the steps). The keys are member-major (member ·
+    stride + key, stride ≥ every key of one member): the radix sort is stable, so each member's slots stay
+    contiguous and in the order its solo run sorts them to."""
     i = wp.tid()
     perm[i] = i
-    if t[0] >= t_end:
-        keys[i] = i
+    mb = member_of(prm, i)
+    il = i - mb * prm.nf_member
+    stride = wp.max(ncx * ncy, prm.nf_member)
+    if t[mb] >= wp.min(t_end, t_stop[mb]):
+        keys[i] = mb * stride + il
         return
     xi = x[i]
     cx = wp.clamp(int(wp.floor(xi[0] / prm.dr)) + 1, 0, ncx - 1)
-    cy = wp.max(int(wp.floor(xi[1] / prm.dr)) + 1, 0)
-    keys[i] = cy * ncx + cx
+    cy = wp.clamp(int(wp.floor(xi[1] / prm.dr)) + 1, 0, ncy - 1)
+    keys[i] = mb * stride + cy * ncx + cx
 
 
 @wp.kernel

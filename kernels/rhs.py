@@ -16,12 +16,13 @@ from .momentum import (ale_shift, ale_sun2019, artificial_viscosity_monaghan, pr
 from .boundary import wall_contact_acceleration
 from .budget import (MAX_ACC, MAX_BAD, MAX_KD, MAX_MUT, MAX_NEGP, MAX_NUD, MAX_NUEFF, MAX_P, MAX_PEN, MAX_U,
                      SUM_EC, SUM_EK, SUM_EKI, SUM_EP, SUM_EPI, SUM_FDYN, SUM_FWALL, SUM_MASS, SUM_MU, SUM_MV, SUM_PAV,
-                     SUM_PB, SUM_PCT, SUM_PD, SUM_PS, SUM_PSG, SUM_PSR, SUM_PV, SUM_PVT, SUM_RFF, SUM_RFF_ABS)
+                     N_MAX_C, N_SUM_C, SUM_PB, SUM_PCT, SUM_PD, SUM_PS, SUM_PSG, SUM_PSR, SUM_PV, SUM_PVT, SUM_RFF,
+                     SUM_RFF_ABS)
 from .health import health_flag, wall_penetration
-from .motion import stage_g_eff
+from .motion import N_KIN_C, stage_g_eff
 from .neighbors import lane_query
 from .sph import (ALE_GRADIENT, ALE_PAIR, ALE_TRANSPORT, SCHEME_LES_SPH, SPHParams, eos_energy, harmonic_mean,
-                  wendland_grad)
+                  member_of, wendland_grad)
 
 wp.set_module_options({"enable_backward": False})
 
@@ -206,7 +207,7 @@ def rhs_gather(
 
     a = rhs_sums_zero()
     qp, qr = lane_query(prm, xi, lane, n_lanes)
-    for j in wp.hash_grid_query(grid, qp, qr):
+    for j in wp.hash_grid_query(grid, qp, qr, member_of(prm, i)):
         if j == i:
             continue
         rij = xi - x[j]
@@ -268,7 +269,13 @@ def rhs_finish(
     sums: wp.array2d(dtype=wp.float64),
     maxs: wp.array2d(dtype=wp.float64),
 ):
-    """From the pair sums of particle i: dr/dt, dû/dt, dρ/dt and its energy columns and maxima."""
+    """From the pair sums of particle i: dr/dt, dû/dt, dρ/dt and its energy columns and maxima (those of its
+    member mb: columns mb·N_SUM + SUM_*, mb·N_MAX + MAX_* at its slot il within the member, so each member's
+    columns reduce in the tree of its solo run)."""
+    mb = member_of(prm, i)
+    il = i - mb * prm.nf_member
+    os = mb * N_SUM_C
+    om = mb * N_MAX_C
     xi = x[i]
     ui = u[i]
     rhoi = rho[i]
@@ -299,7 +306,7 @@ def rhs_finish(
     if prm.wall_contact != 0:
         a_ct = wall_contact_acceleration(prm, xi)
         mp_b += rhoi * a_ct  # a wall force: counted in P_B and F_y^wall, and reported alone as P_contact
-    g_eff = stage_g_eff(prm.g, kin, stage)
+    g_eff = stage_g_eff(prm.g, kin, stage, mb)
     force = mp_f + mp_b + mds + flam + fav + fturb
     acc = force / rhoi + g_eff
     drho = cu_f + cu_b + cds + dd
@@ -315,45 +322,45 @@ def rhs_finish(
     pr = wp.float64(pi) / wp.float64(rhoi)
     g = prm.g64
     half = wp.float64(0.5)
-    vt = kin[stage, 2]
-    yt = kin[stage, 1]
-    sums[SUM_EK, i] = half * m * (ux * ux + uy * uy)
-    sums[SUM_EP, i] = m * g * wp.float64(xi[1])
-    sums[SUM_EC, i] = m * eos_energy(wp.float64(rhoi), wp.float64(prm.rho0), wp.float64(prm.c0), prm.eos_gamma)
-    sums[SUM_MV, i] = m * uy
-    sums[SUM_MU, i] = m * ux
-    sums[SUM_PV, i] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))
-    sums[SUM_PVT, i] = vi * (ux * wp.float64(fturb[0]) + uy * wp.float64(fturb[1]))
-    sums[SUM_PD, i] = vi * pr * wp.float64(dd)
+    vt = kin[stage, mb * N_KIN_C + 2]
+    yt = kin[stage, mb * N_KIN_C + 1]
+    sums[os + SUM_EK, il] = half * m * (ux * ux + uy * uy)
+    sums[os + SUM_EP, il] = m * g * wp.float64(xi[1])
+    sums[os + SUM_EC, il] = m * eos_energy(wp.float64(rhoi), wp.float64(prm.rho0), wp.float64(prm.c0), prm.eos_gamma)
+    sums[os + SUM_MV, il] = m * uy
+    sums[os + SUM_MU, il] = m * ux
+    sums[os + SUM_PV, il] = vi * (ux * wp.float64(flam[0]) + uy * wp.float64(flam[1]))
+    sums[os + SUM_PVT, il] = vi * (ux * wp.float64(fturb[0]) + uy * wp.float64(fturb[1]))
+    sums[os + SUM_PD, il] = vi * pr * wp.float64(dd)
     p_s_rho = vi * pr * wp.float64(cds)
     p_s_g = g * m * wp.float64(dsi[1])
-    sums[SUM_PS, i] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + p_s_rho + p_s_g
-    sums[SUM_PSR, i] = p_s_rho
-    sums[SUM_PSG, i] = p_s_g
-    sums[SUM_PAV, i] = vi * (ux * wp.float64(fav[0]) + uy * wp.float64(fav[1]))
-    sums[SUM_PB, i] = vi * (ux * wp.float64(mp_b[0]) + uy * wp.float64(mp_b[1])) + vi * pr * wp.float64(cu_b)
+    sums[os + SUM_PS, il] = vi * (ux * wp.float64(mds[0]) + uy * wp.float64(mds[1])) + p_s_rho + p_s_g
+    sums[os + SUM_PSR, il] = p_s_rho
+    sums[os + SUM_PSG, il] = p_s_g
+    sums[os + SUM_PAV, il] = vi * (ux * wp.float64(fav[0]) + uy * wp.float64(fav[1]))
+    sums[os + SUM_PB, il] = vi * (ux * wp.float64(mp_b[0]) + uy * wp.float64(mp_b[1])) + vi * pr * wp.float64(cu_b)
     a_ff = vi * (ux * wp.float64(mp_f[0]) + uy * wp.float64(mp_f[1]))
     c_ff = vi * pr * wp.float64(cu_f)
-    sums[SUM_RFF, i] = a_ff + c_ff
-    sums[SUM_RFF_ABS, i] = wp.abs(a_ff) + wp.abs(c_ff)
-    sums[SUM_FDYN, i] = m * wp.float64(acc[1])
-    sums[SUM_FWALL, i] = vi * wp.float64(mp_b[1] + fv_b[1])
+    sums[os + SUM_RFF, il] = a_ff + c_ff
+    sums[os + SUM_RFF_ABS, il] = wp.abs(a_ff) + wp.abs(c_ff)
+    sums[os + SUM_FDYN, il] = m * wp.float64(acc[1])
+    sums[os + SUM_FWALL, il] = vi * wp.float64(mp_b[1] + fv_b[1])
     vyi = uy + vt
-    sums[SUM_EKI, i] = half * m * (ux * ux + vyi * vyi)
-    sums[SUM_EPI, i] = m * g * (wp.float64(xi[1]) + yt)
-    sums[SUM_MASS, i] = m
-    sums[SUM_PCT, i] = m * (ux * wp.float64(a_ct[0]) + uy * wp.float64(a_ct[1]))
+    sums[os + SUM_EKI, il] = half * m * (ux * ux + vyi * vyi)
+    sums[os + SUM_EPI, il] = m * g * (wp.float64(xi[1]) + yt)
+    sums[os + SUM_MASS, il] = m
+    sums[os + SUM_PCT, il] = m * (ux * wp.float64(a_ct[0]) + uy * wp.float64(a_ct[1]))
 
-    maxs[MAX_ACC, i] = wp.float64(wp.length(acc))
-    maxs[MAX_NUEFF, i] = wp.float64((prm.mu + mti) / rhoi)
-    maxs[MAX_NUD, i] = wp.float64(ndi)
-    maxs[MAX_KD, i] = wp.float64(a.kd)
-    maxs[MAX_U, i] = wp.float64(wp.length(ui))
-    maxs[MAX_P, i] = wp.float64(pi)
-    maxs[MAX_NEGP, i] = wp.float64(-pi)
-    maxs[MAX_MUT, i] = wp.float64(mti / prm.mu)
-    maxs[MAX_BAD, i] = health_flag(prm, xi, acc, drho)
-    maxs[MAX_PEN, i] = wp.float64(wall_penetration(prm, xi))
+    maxs[om + MAX_ACC, il] = wp.float64(wp.length(acc))
+    maxs[om + MAX_NUEFF, il] = wp.float64((prm.mu + mti) / rhoi)
+    maxs[om + MAX_NUD, il] = wp.float64(ndi)
+    maxs[om + MAX_KD, il] = wp.float64(a.kd)
+    maxs[om + MAX_U, il] = wp.float64(wp.length(ui))
+    maxs[om + MAX_P, il] = wp.float64(pi)
+    maxs[om + MAX_NEGP, il] = wp.float64(-pi)
+    maxs[om + MAX_MUT, il] = wp.float64(mti / prm.mu)
+    maxs[om + MAX_BAD, il] = health_flag(prm, xi, acc, drho)
+    maxs[om + MAX_PEN, il] = wp.float64(wall_penetration(prm, xi))
 
 
 @wp.kernel

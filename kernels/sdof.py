@@ -16,13 +16,14 @@ Tank state (float64): 0 y_n, 1 v_n, 2–3 the RK4 accumulators of y and v, 4–5
 """
 import warp as wp
 
+from .motion import N_KIN as _N_KIN
 from .motion import MotionParams, tank_kinematics
 from .budget import SUM_FDYN, SUM_MASS, SUM_MV
 from .sph import SPHParams, wendland_grad, wendland_w
 
 wp.set_module_options({"enable_backward": False})
 
-N_KIN = 12
+N_KIN = _N_KIN
 
 
 @wp.struct

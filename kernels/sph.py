@@ -27,6 +27,9 @@ class SPHParams:
 
     n_fluid: int  # fluid particles occupy indices [0, n_fluid); boundary (dummy) particles follow
     n_total: int
+    n_members: int  # members of a batch (warpsph/batch.py; 1 for a solo run): fluid of member 0, 1, ..., then
+    nf_member: int  # the dummies of member 0, 1, ...: each member's nf_member fluid and nb_member dummy slots
+    nb_member: int  # are contiguous
     dr: float  # lattice spacing Δr (= Δy)
     h: float  # smoothing length h = numerics.h_over_dr · Δr (2Δr; les-sph's case file 1.3Δr)
     support: float  # kernel support radius 2h (= l = 4Δr at h = 2Δr)
@@ -70,6 +73,16 @@ class SPHParams:
     L: float  # tank length (for health checks)
     wall_tol: float  # a particle counts as outside the tank beyond the first dummy layer (Δr/2 past the wall)
     D: float  # tank height
+
+
+@wp.func
+def member_of(prm: SPHParams, i: int):
+    """The batch member of slot i (the hash grid's group of the particle, warpsph/batch.py; 0 in a solo run)."""
+    if prm.n_members <= 1:
+        return 0
+    if i < prm.n_fluid:
+        return i / prm.nf_member
+    return (i - prm.n_fluid) / prm.nb_member
 
 
 @wp.func

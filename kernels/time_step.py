@@ -4,7 +4,7 @@ only: the active one is recorded per row (dt_bound) and counted per run (State.b
 """
 import warp as wp
 
-from .budget import MAX_ACC, MAX_KD, MAX_NUD, MAX_NUEFF
+from .budget import MAX_ACC, MAX_KD, MAX_NUD, MAX_NUEFF, N_MAX_C
 
 wp.set_module_options({"enable_backward": False})
 
@@ -40,21 +40,25 @@ class RunControl:
 
 
 @wp.kernel
-def select_time_step(sp: StepParams, rc: RunControl, stage_max: wp.array2d(dtype=wp.float64), t: wp.array(dtype=wp.float64),
+def select_time_step(sp: StepParams, rc: RunControl, t_stop: wp.array(dtype=wp.float64),
+                     stage_max: wp.array2d(dtype=wp.float64), t: wp.array(dtype=wp.float64),
                      dt: wp.array(dtype=wp.float64), bound: wp.array(dtype=int), bound_counts: wp.array(dtype=int)):
-    """Δt = min(Δt_v, Δt_a, Δt_c, Δt_δ) from the first-stage maxima (the state at t_n); clipped to t_end."""
+    """Δt of member m (one thread each) = min(Δt_v, Δt_a, Δt_c, Δt_δ) from its first-stage maxima (the state at
+    t_n, columns m·N_MAX + MAX_*); clipped to min(t_end, t_stop[m]) (a member stopped alone: t_stop = its t)."""
+    m = wp.tid()
+    o = m * N_MAX_C
     h = sp.h
     tiny = wp.float64(1.0e-30)
     dtc = sp.cfl_c * h / sp.c0
-    dtv = sp.cfl_v * h * h / wp.max(stage_max[0, MAX_NUEFF], tiny)
-    dta = sp.cfl_a * wp.sqrt(h / wp.max(stage_max[0, MAX_ACC], tiny))
+    dtv = sp.cfl_v * h * h / wp.max(stage_max[0, o + MAX_NUEFF], tiny)
+    dta = sp.cfl_a * wp.sqrt(h / wp.max(stage_max[0, o + MAX_ACC], tiny))
     dtd = wp.float64(1.0e30)
     if sp.delta_bound == 1:
-        dtd = sp.cfl_delta * h * h / wp.max(stage_max[0, MAX_NUD], tiny)
+        dtd = sp.cfl_delta * h * h / wp.max(stage_max[0, o + MAX_NUD], tiny)
     elif sp.delta_bound == 2:
         # the Gershgorin row sum κ_i of the δ-operator bounds its spectrum by [−2 κ_max, 0]; RK4 is stable on
         # the negative real axis down to −2.785, so Δt κ_max ≤ 1.3926 (docs/time_step.md)
-        dtd = sp.cfl_delta_op * wp.float64(RK4_REAL_LIMIT_HALF) / wp.max(stage_max[0, MAX_KD], tiny)
+        dtd = sp.cfl_delta_op * wp.float64(RK4_REAL_LIMIT_HALF) / wp.max(stage_max[0, o + MAX_KD], tiny)
     d = dtc
     b = BOUND_C
     if dtv < d:
@@ -69,15 +73,18 @@ def select_time_step(sp: StepParams, rc: RunControl, stage_max: wp.array2d(dtype
     if rc.dt_fixed > wp.float64(0.0):
         d = rc.dt_fixed
         b = BOUND_FIXED
-    remaining = rc.t_end - t[0]
+    remaining = wp.min(rc.t_end, t_stop[m]) - t[m]
     if remaining < d:
         d = wp.max(remaining, wp.float64(0.0))  # land exactly on t_end; later steps are no-ops
-    dt[0] = d
-    bound[0] = b
+    dt[m] = d
+    bound[m] = b
     if d > wp.float64(0.0) and b < 4:
-        bound_counts[b] = bound_counts[b] + 1
+        k = m * 5 + b
+        bound_counts[k] = bound_counts[k] + 1
 
 
-def launch_select_time_step(model, rc, f, state, dt, bound):
-    """Δt (and its bound) from the maxima of stage 0 of the StageFields f, under the run control rc."""
-    wp.launch(select_time_step, 1, inputs=[model.step_params, rc, f.stage_max, state.t, dt, bound, state.bound_counts])
+def launch_select_time_step(model, rc, t_stop, f, state, dt, bound):
+    """Δt (and its bound) of every member from the maxima of stage 0 of the StageFields f, under the run control
+    rc and the members' own ends t_stop."""
+    wp.launch(select_time_step, model.params.n_members,
+              inputs=[model.step_params, rc, t_stop, f.stage_max, state.t, dt, bound, state.bound_counts])

@@ -47,7 +47,7 @@ def _empty_tank(zeta, cycles=10, per_cycle=1000):
             if s == 0:
                 k0 = kin.numpy()[0]
                 out.append((t.numpy()[0], k0[1], k0[9], work.numpy()[budget.WORK_COLUMNS.index("W_damper")]))
-            wp.launch(budget.accumulate_work, budget.N_WORK,
+            wp.launch(budget.accumulate_work, (1, budget.N_WORK),  # (members, work columns)
                       inputs=[sums, kin, s, wp.float64(RK4_B[s]), wp.float64(9.81), dt, work])
             c_next = RK4_C[s + 1] if s < 3 else 0.0
             wp.launch(sdof.tank_rk4_stage, 1, inputs=[tank, kin, s, dt, wp.float64(RK4_B[s]), wp.float64(c_next),

@@ -78,10 +78,25 @@ class Model:
     lanes: int = 1
     wall_lanes: int = 1
     cell_span: int = 1
+    # a batch of members (warpsph/batch.py build_batch): fluid of member 0, 1, ..., then the dummies of member 0,
+    # 1, ...; n_fluid, n_boundary count all members; member: (n_total,) int32 the member of each slot (the
+    # neighbour grid's group)
+    members: int = 1
+    member: wp.array = None
 
     @property
     def n_total(self):
         return self.n_fluid + self.n_boundary
+
+    @property
+    def nf_member(self):
+        """Fluid particles of one member (n_fluid in a solo run)."""
+        return self.n_fluid // self.members
+
+    @property
+    def nb_member(self):
+        """Dummy particles of one member."""
+        return self.n_boundary // self.members
 
     def __setattr__(self, name, value):
         if self.__dict__.get("_frozen", False):
@@ -211,6 +226,9 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm = SPHParams()
     prm.n_fluid = nf
     prm.n_total = nf + nb
+    prm.n_members = 1
+    prm.nf_member = nf
+    prm.nb_member = nb
     prm.dr = dy
     prm.h = h
     prm.support = 2.0 * h
@@ -278,6 +296,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
         total_mass=float(mass_f.sum()), a0=a0, sdof=sdof,
         y0=case.motion.y0 if sdof is not None else 0.0, v0=case.motion.v0 if sdof is not None else 0.0,
         lanes=lanes, wall_lanes=wall_lanes, cell_span=cell_span,
+        member=wp.zeros(nf + nb, dtype=wp.int32, device=device),
     ).freeze()
 
 

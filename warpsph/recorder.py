@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from warpsph.kernels import measure, probe, record, reduce
+from warpsph.kernels import measure, probe, record, reduce, sdof
+from warpsph.kernels.budget import N_MAX, N_SUM, N_WORK
 from warpsph.kernels.measure import GAUGE_SAMPLES_PER_DR, WALL_COLUMNS
 
 __all__ = ["Recorder", "SNAPSHOT_FIELDS"]
@@ -53,11 +54,15 @@ class Recorder:
     ring_capacity : rows held on the device between two host reads
     snapshot_interval : simulated seconds between snapshots (0: none), the first at `snapshot_start`
     snapshot_slots : snapshots held on the device between two host reads
+    member : the member of a batch this recorder records (warpsph/batch.py): `model` is then that member's own
+        (solo) model, and the launches read the member's views of the batch's state and stage fields (its clock,
+        its columns, its slots; ``member_views``), so its rows and snapshots are those of its solo run
     """
 
     def __init__(self, model, series_every=1, ring_capacity=4096, snapshot_interval=0.0, snapshot_start=0.0,
-                 snapshot_slots=8):
+                 snapshot_slots=8, member=0):
         self.model = model
+        self.member = int(member)
         dev = self.device = model.device
         nf = model.n_fluid
         z = lambda shape, dtype: wp.zeros(shape, dtype=dtype, device=dev)  # noqa: E731
@@ -111,41 +116,55 @@ class Recorder:
         self.red_wall = reduce.ColumnReducer(model.n_boundary, len(WALL_COLUMNS), int(reduce.OP_SUM), dev)
         self.wall_out = wp.zeros((1, len(WALL_COLUMNS)), dtype=wp.float64, device=dev)
 
-    def _measure(self, solver, state, force_row):
+    def member_views(self, solver, state):
+        """This member's views of the batch: its clock, Δt and bound (1-element slices), its column blocks of the
+        stage sums, maxima and kinematics, its works, and its fluid slots (contiguous: kernels/reorder.py keeps
+        the members apart). A solo run's member 0 views the whole arrays."""
+        b, f, bm = self.member, solver.stage, solver.model
+        nf, NS, NM, NK, NW = bm.nf_member, N_SUM, N_MAX, sdof.N_KIN, N_WORK
+        one = slice(b, b + 1)
+        fl = slice(b * nf, (b + 1) * nf)
+        return dict(t=state.t[one], step=state.step[one], dt=solver.dt[one], bound=solver.bound[one],
+                    kin=f.kin[:, b * NK:(b + 1) * NK], sums=f.stage_sum[:, b * NS:(b + 1) * NS],
+                    maxs=f.stage_max[:, b * NM:(b + 1) * NM], work=state.work[b * NW:(b + 1) * NW],
+                    x=state.x[fl], u=state.u[fl], rho=state.rho[fl], pid=state.pid[fl], p=f.p[fl], mu_t=f.mu_t[fl],
+                    vort=f.vort[fl], fs=f.fs[fl])
+
+    def _measure(self, solver, state, v, force_row):
         """The wave gauges and the walls' forces of this step's row (skipped inside the kernels on the others)."""
-        m, f = self.model, solver.stage
-        every = self.series_every
+        m, f, prm = self.model, solver.stage, solver.model.params
+        every, b = self.series_every, self.member
         if self.eta_out.shape[0]:
             wp.launch(measure.gauge_fill, self.gauge_fill.shape,
-                      inputs=[m.params, f.grid.id, state.x, f.vol, self.gauge_x, self.gauge_dy, state.step, solver.dt,
-                              every, force_row, self.gauge_fill])
+                      inputs=[prm, f.grid.id, state.x, f.vol, self.gauge_x, self.gauge_dy, v["step"], v["dt"],
+                              every, force_row, b, self.gauge_fill])
             wp.launch(measure.gauge_level, self.eta_out.shape[0],
                       inputs=[self.gauge_fill, self.gauge_dy, self.eta_out])
         wp.launch(measure.wall_force, m.n_boundary,
-                  inputs=[m.params, f.grid.id, state.x, state.u, state.rho, f.p, f.vol, state.mass, f.mu_t, f.tau,
-                          m.wall_mirror, self.wall_side, self.wall_contact, self.wall_span, state.step, solver.dt,
-                          every, force_row, self.red_wall.vals])
+                  inputs=[prm, f.grid.id, state.x, state.u, state.rho, f.p, f.vol, state.mass, f.mu_t, f.tau,
+                          solver.model.wall_mirror, self.wall_side, self.wall_contact, self.wall_span, v["step"],
+                          v["dt"], every, force_row, b, self.red_wall.vals])
         self.red_wall(self.wall_out, 0)
 
     # ------------------------------------------------------------------ device side (inside the step)
     def record(self, solver, state, force_row=0):
         """The launches at the first stage of a step of `solver` on `state`: x, u, ρ of the state are the stage's
         own; p, μ_T, ω, the free-surface flags, the maxima and sums come from the solver's StageFields, Δt and its
-        bound from the solver."""
+        bound from the solver (a batch member's: its views, ``member_views``)."""
         m, f = self.model, solver.stage
         nf = m.n_fluid
-        x, u, rho = state.x, state.u, state.rho
+        v = self.member_views(solver, state)
         wp.launch(probe.pressure_probe, len(m.probes),
-                  inputs=[m.params, f.grid.id, x, f.p, f.vol, m.probes, self.probe_out])
-        self._measure(solver, state, force_row)
-        wp.launch(record.record_row, 1, inputs=[state.t, solver.dt, state.step, solver.bound, f.kin, f.stage_sum,
-                                                f.stage_max, state.work, self.probe_out, self.wall_out, self.eta_out,
+                  inputs=[solver.model.params, f.grid.id, state.x, f.p, f.vol, m.probes, self.member, self.probe_out])
+        self._measure(solver, state, v, force_row)
+        wp.launch(record.record_row, 1, inputs=[v["t"], v["dt"], v["step"], v["bound"], v["kin"], v["sums"],
+                                                v["maxs"], v["work"], self.probe_out, self.wall_out, self.eta_out,
                                                 self.series_every, force_row, self.ring, self.rows])
         wp.launch(record.snapshot_store, nf,
-                  inputs=[state.t, self.snap_next, self.snap_count, m.params.mu, state.pid, x, u, f.p, rho, f.mu_t,
-                          f.vort, f.fs] + [self.snap[k] for k in SNAPSHOT_FIELDS])
+                  inputs=[v["t"], self.snap_next, self.snap_count, m.params.mu, v["pid"], v["x"], v["u"], v["p"],
+                          v["rho"], v["mu_t"], v["vort"], v["fs"]] + [self.snap[k] for k in SNAPSHOT_FIELDS])
         wp.launch(record.snapshot_commit, 1,
-                  inputs=[state.t, state.step, self.snap_next, self.snap_count,
+                  inputs=[v["t"], v["step"], self.snap_next, self.snap_count,
                           wp.float64(max(self.snapshot_interval, 1e-300)), self.snap_t, self.snap_step])
 
     # ------------------------------------------------------------------ counters (checkpoints)
@@ -173,7 +192,8 @@ class Recorder:
         ``wait_host`` waits on. The step loop launches the next steps and only then waits, so the device never
         idles while the host writes the output (warpsph.simulation)."""
         srcs = {name: getattr(self, name) for name in ("ring", "rows", "snap_count", "snap_t", "snap_step")}
-        srcs.update(t=state.t, step=state.step)
+        b = self.member
+        srcs.update(t=state.t[b:b + 1], step=state.step[b:b + 1])
         cuda = wp.get_device(self.device).is_cuda
         if self._mirror is None:
             self._mirror = {k: wp.empty(a.shape, dtype=a.dtype, device="cpu", pinned=cuda) for k, a in srcs.items()}

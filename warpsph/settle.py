@@ -51,7 +51,7 @@ def settle(model, state, log=None):
         while float(state.t.numpy()[0]) < ts * (1.0 - 1e-12):
             for _ in range(50):  # the solver's steps past t_end are no-ops
                 sol.step(state)
-                wp.launch(damp_velocity, model.n_fluid, inputs=[state.u, sol.dt, wp.float64(tau)])
+                wp.launch(damp_velocity, model.n_fluid, inputs=[model.params, state.u, sol.dt, wp.float64(tau)])
         u = state.u.numpy()[: model.n_fluid]
         u_max = float(np.sqrt((u * u).sum(axis=1)).max())
         steps = int(state.step.numpy()[0])

@@ -180,11 +180,13 @@ class Simulation:
     pipeline: overlap the output of one batch of steps with the next batch (default: the environment variable
     WARPSPH_PIPELINE = on|off if set, else as capture; never while a callback is registered, since a callback
     reads the state of its poll). lock: an acquired OutputLock of `out` (else the first advance takes one).
+    parts: (model, state, solver, recorder) built elsewhere: a member of a batch (warpsph/batch.py), whose
+    output, health checks and checkpoints are those of this class; the batch steps it.
     """
 
     def __init__(self, case, out=None, device="auto", resume=False, quiet=False, capture=None,
                  poll_every=None, rerun=None, dt_fixed=0.0, max_steps=None, wall_limit=None, pipeline=None,
-                 lock=None, keep_rows=None, keep_frames=None):
+                 lock=None, keep_rows=None, keep_frames=None, parts=None):
         import warp as wp
 
         if out is None and resume:
@@ -204,16 +206,18 @@ class Simulation:
         from warpsph.state import State
 
         self._memory = None if out is not None else MemoryWriter(case.output.fields, keep_rows, keep_frames)
-        check_memory(case, self.device)
-        with wp.ScopedDevice(self.device):
-            self.model = build_model(case, self.device)
-            self.state = State(self.model)
-            period = case.motion.period
-            self.period = period
-            self.t_end = case.run_end_time
-            self.solver = SolverDeltaLES(self.model, dt_fixed=dt_fixed, t_end=self.t_end)
-            self.recorder = Recorder(self.model, series_every=case.output.series_every,
-                                     snapshot_interval=case.snapshot_interval)
+        self.period = case.motion.period
+        self.t_end = case.run_end_time
+        if parts is not None:  # a member of a batch (warpsph/batch.py): its model, views of the batch, its recorder
+            self.model, self.state, self.solver, self.recorder = parts
+        else:
+            check_memory(case, self.device)
+            with wp.ScopedDevice(self.device):
+                self.model = build_model(case, self.device)
+                self.state = State(self.model)
+                self.solver = SolverDeltaLES(self.model, dt_fixed=dt_fixed, t_end=self.t_end)
+                self.recorder = Recorder(self.model, series_every=case.output.series_every,
+                                         snapshot_interval=case.snapshot_interval)
         if capture is None:
             capture = self.device.startswith("cuda")
         self.capture = capture

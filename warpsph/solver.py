@@ -64,8 +64,11 @@ class SolverDeltaLES:
         if self.sdof:
             self.slope = wp.zeros((4, 1), dtype=wp.float64, device=self.device)
             self.red_slope = reduce.ColumnReducer(model.n_boundary, 1, int(reduce.OP_SUM), self.device)
-        self.dt = wp.full(1, 1.0e-6, dtype=wp.float64, device=self.device)
-        self.bound = wp.zeros(1, dtype=int, device=self.device)
+        B = model.members
+        self.dt = wp.full(B, 1.0e-6, dtype=wp.float64, device=self.device)  # per member of a batch
+        self.bound = wp.zeros(B, dtype=int, device=self.device)
+        # each member's own end (a member stopped alone: t_stop := its t, so its later steps are no-ops)
+        self.t_stop = wp.full(B, 1.0e300, dtype=wp.float64, device=self.device)
         self.graph = None
         self._graph_state = None  # the state and the recorder the graph was captured with
         self._graph_recorder = None
@@ -93,6 +96,7 @@ class SolverDeltaLES:
             self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid = (z(nf, wp.vec2), z(nf, wp.vec2), z(nf, float),
                                                                            z(nf, float), z(nf, int))
             self.ncx = int(math.ceil(m.case.tank.L / self.prm.dr)) + 3  # Δr bins per row (kernels/reorder.py)
+            self.ncy = int(math.ceil(m.case.tank.D / self.prm.dr)) + 3  # rows
 
     def __getattr__(self, name):
         # only reached for names the solver lacks: the stage's fields (StageFields)
@@ -144,7 +148,7 @@ class SolverDeltaLES:
                 x, u, rho = self.xs, self.us, self.rs
             self._rhs(x, u, rho, state.mass, state.t, s, state.tank)
             if s == 0:
-                time_step.launch_select_time_step(m, self.rc, f, state, self.dt, self.bound)
+                time_step.launch_select_time_step(m, self.rc, self.t_stop, f, state, self.dt, self.bound)
                 if recorder is not None:  # the state at t_n with its Δt: the recorder's launches
                     recorder.record(self, state, force_row)
             budget.launch_accumulate_work(m, f, s, RK4_B[s], self.dt, state.work)
@@ -153,12 +157,12 @@ class SolverDeltaLES:
                                        RK4_B[s], c_next, s)
             if self.sdof:
                 sdof.launch_tank_rk4_stage(f, state.tank, self.dt, RK4_B[s], c_next, s)
-        wp.launch(integrate.advance_clock, 1, inputs=[state.t, self.dt, state.step])
+        integrate.launch_advance_clock(m, state, self.dt)
 
     def _reorder_launches(self, state):
         nf = self.model.n_fluid
-        wp.launch(reorder.cell_keys, nf, inputs=[self.prm, state.x, self.ncx, state.t, self.rc.t_end, self.sort_keys,
-                                                 self.sort_perm])
+        wp.launch(reorder.cell_keys, nf, inputs=[self.prm, state.x, self.ncx, self.ncy, state.t, self.rc.t_end,
+                                                 self.t_stop, self.sort_keys, self.sort_perm])
         wp.utils.radix_sort_pairs(self.sort_keys, self.sort_perm, nf)
         wp.launch(reorder.gather_state, nf, inputs=[self.sort_perm, state.x, state.u, state.rho, state.mass, state.pid,
                                                     self.ro_x, self.ro_u, self.ro_rho, self.ro_mass, self.ro_pid])
@@ -187,8 +191,8 @@ class SolverDeltaLES:
         state = state_out if state_out is not None else state_in
         if self.reorder_every:
             k = getattr(state, "host_step", None)
-            if k is None:  # one host read per State, at its first step here
-                k = int(state.step.numpy()[0])
+            if k is None:  # one host read per State, at its first step here (a batch: its running members')
+                k = int(state.step.numpy().max())
             if k > 0 and k % self.reorder_every == 0:
                 self.reorder(state)
             state.host_step = k + 1

@@ -45,11 +45,13 @@ class StageFields:
     kx: wp.array  # (n_fluid,) vec2 dr/dt = u + δu
     ku: wp.array  # (n_fluid,) vec2 dû/dt
     kr: wp.array  # (n_fluid,) dρ/dt
-    red_sum: reduce.ColumnReducer  # per-particle budget columns (its vals: sums[SUM_*, i]) → stage_sum
-    red_max: reduce.ColumnReducer  # per-particle maxima (maxs[MAX_*, i]) → stage_max
-    stage_sum: wp.array  # (4, N_SUM) float64, row s: the sums of stage s
-    stage_max: wp.array  # (4, N_MAX) float64
-    kin: wp.array  # (4, sdof.N_KIN) float64 tank kinematics of each stage (kernels/motion.py, kernels/sdof.py)
+    # per member b of a batch (warpsph/batch.py; b = 0 solo) a block of columns: b·N_SUM + SUM_*, b·N_MAX + MAX_*,
+    # b·N_KIN + k, each member's per-particle columns over its own nf_member slots (its solo run's reduction tree)
+    red_sum: reduce.ColumnReducer  # per-particle budget columns (its vals: sums[b·N_SUM + SUM_*, i]) → stage_sum
+    red_max: reduce.ColumnReducer  # per-particle maxima (maxs[b·N_MAX + MAX_*, i]) → stage_max
+    stage_sum: wp.array  # (4, B·N_SUM) float64, row s: the sums of stage s
+    stage_max: wp.array  # (4, B·N_MAX) float64
+    kin: wp.array  # (4, B·N_KIN) float64 tank kinematics of each stage (kernels/motion.py, kernels/sdof.py)
     lanes: int  # threads per fluid particle in the neighbour passes (model.lanes)
     wall_lanes: int  # threads per dummy in the wall pass
     part_grad: wp.array = None  # lanes > 1: each lane's share of the pass-1 sums
@@ -67,7 +69,7 @@ class StageFields:
     @classmethod
     def allocate(cls, model):
         dev = model.device
-        nf, n, nb = model.n_fluid, model.n_total, model.n_boundary
+        nf, n, nb, B = model.n_fluid, model.n_total, model.n_boundary, model.members
         L, D = model.case.tank.L, model.case.tank.D
         cell = model.params.cell
         grid = wp.HashGrid(int(math.ceil(L / cell)) + 6, int(math.ceil(D / cell)) + 6, 1, device=dev)
@@ -87,10 +89,10 @@ class StageFields:
             shift_sum=z(nf, wp.vec2), uij_max=z(nf, float), n_neigh=z(nf, int), fs_raw=z(nf, int), fs=z(nf, int),
             shift_off=z(nf, int), gamma=z(nf, wp.vec2), fill=z(nf, float),
             kx=z(nf, wp.vec2), ku=z(nf, wp.vec2), kr=z(nf, float),
-            red_sum=reduce.ColumnReducer(nf, N_SUM, int(reduce.OP_SUM), dev),
-            red_max=reduce.ColumnReducer(nf, N_MAX, int(reduce.OP_MAX), dev),
-            stage_sum=z((4, N_SUM), wp.float64), stage_max=z((4, N_MAX), wp.float64),
-            kin=z((4, sdof.N_KIN), wp.float64), lanes=lanes, wall_lanes=wall_lanes,
+            red_sum=reduce.ColumnReducer(model.nf_member, B * N_SUM, int(reduce.OP_SUM), dev),
+            red_max=reduce.ColumnReducer(model.nf_member, B * N_MAX, int(reduce.OP_MAX), dev),
+            stage_sum=z((4, B * N_SUM), wp.float64), stage_max=z((4, B * N_MAX), wp.float64),
+            kin=z((4, B * sdof.N_KIN), wp.float64), lanes=lanes, wall_lanes=wall_lanes,
             part_grad=wp.zeros(nf * lanes, dtype=gradients.GradSums, device=dev) if lanes > 1 else None,
             part_rhs=wp.zeros(nf * lanes, dtype=rhs.RhsSums, device=dev) if lanes > 1 else None,
             part_wall=wp.zeros(nb * wall_lanes, dtype=boundary.WallSums, device=dev) if wall_lanes > 1 else None,

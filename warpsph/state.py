@@ -15,6 +15,9 @@ class State:
     Dummy entries of u, rho hold the extrapolated wall values of the last stage evaluated on this state.
     The fluid particles may be reordered by cell (kernels/reorder.py): slot i holds particle ``pid[i]`` (its index
     in the model, i.e. in the initial lattice), with its mass; the dummies keep their slots.
+    A batch (warpsph/batch.py) holds B members: the clock, the works, the counters and the tank state per member
+    (t[b], step[b], work[b·N_WORK + X], bound_counts[b·5 + k], tank[b·6 + k]), pid the index within the member's
+    own model (the solo run's).
     """
 
     FIELDS = ("x", "u", "rho", "mass", "pid")
@@ -32,15 +35,17 @@ class State:
         rho[: model.n_fluid] = model.rho_init
         self.rho = wp.array(rho, dtype=float, device=device)
         self.mass = wp.clone(model.mass, device=device)
-        self.pid = wp.array(np.arange(n, dtype=np.int32), dtype=int, device=device)
-        self.t = wp.zeros(1, dtype=wp.float64, device=device)
-        self.step = wp.zeros(1, dtype=int, device=device)
-        self.work = wp.zeros(N_WORK, dtype=wp.float64, device=device)
-        self.bound_counts = wp.zeros(5, dtype=int, device=device)
+        B, nf, nb = model.members, model.nf_member, model.nb_member
+        pid = np.concatenate([np.tile(np.arange(nf), B), nf + np.tile(np.arange(nb), B)]).astype(np.int32)
+        self.pid = wp.array(pid, dtype=int, device=device)
+        self.t = wp.zeros(B, dtype=wp.float64, device=device)
+        self.step = wp.zeros(B, dtype=int, device=device)
+        self.work = wp.zeros(B * N_WORK, dtype=wp.float64, device=device)
+        self.bound_counts = wp.zeros(B * 5, dtype=int, device=device)
         # the tank on a spring (kernels/sdof.py): y_n, v_n, their RK4 accumulators, the stage state (float64; 0 for
         # the imposed motions)
         y0, v0 = model.y0, model.v0
-        self.tank = wp.array(np.array([y0, v0, 0.0, 0.0, y0, v0]), dtype=wp.float64, device=device)
+        self.tank = wp.array(np.tile([y0, v0, 0.0, 0.0, y0, v0], B), dtype=wp.float64, device=device)
         self.host_step = None  # the solver's host copy of `step` (reordering cadence); None: read it once
 
     def to_numpy(self) -> dict:
