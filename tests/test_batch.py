@@ -115,3 +115,26 @@ def test_batch_refuses_mixed_cases(heave_case):
         check_members([_member(heave_case, 1), _member(heave_case, 2, **{"numerics.N": 10})])
     with pytest.raises(BatchError, match="settle_time"):
         build_batch([_member(heave_case, 1, **{"run.settle_time": 0.01})] * 2)
+
+
+def test_study_ensemble_batch_resumes_per_member(tmp_path):
+    """warpsph study ensemble --batch 3: stopped after 10 steps, the same command resumes each member; each file
+    ends equal to its member's solo run (study.run_member)."""
+    from warpsph import study
+    from warpsph.cli import main
+
+    out = tmp_path / "st"
+    args = ["study", "ensemble", "heave_tank", "--N", "8", "--periods", "0.05", "--noise", "0.02", "--device", "cpu",
+            "--quiet", "--realisations", "3", "--out", str(out), "--batch", "3"]
+    assert main(args + ["--max-steps", "10"]) == 0
+    man = study.load_manifest(str(out / study.MANIFEST))
+    assert [m["status"] for m in man["members"]] == ["interrupted"] * 3
+    assert main(args) == 0
+    man = study.load_manifest(str(out / study.MANIFEST))
+    assert [m["status"] for m in man["members"]] == ["complete"] * 3 and all(m["resumed"] for m in man["members"])
+    _, cases = study.plan_study("ensemble", os.path.join(os.path.dirname(__file__), "..", "cases",
+                                                         "heave_tank.toml"), [8], 3, 0.02, periods=0.05)
+    for j in range(3):
+        ref = str(tmp_path / f"solo_{j}.h5")
+        assert study.run_member({"index": j, "path": ref, "case": cases[j], "device": "cpu"})["status"] == "complete"
+        assert _differing(ref, str(out / man["members"][j]["file"])) == []

@@ -260,6 +260,8 @@ def test_plot_study_draws_each_figure(tmp_path):
     (["--engine", "dask", "--workers", "0"], "--workers 0: must be an integer >= 1"),
     (["--engine", "local", "--scheduler", "tcp://head:8786"], "only with --engine dask"),
     (["--set", "run.lattice_noise=0.1"], "give it with --noise"),
+    (["--batch", "0"], "--batch 0: must be an integer >= 1"),
+    (["--engine", "dask", "--batch", "2"], "--batch 2: only with the local engine"),
 ])
 def test_bad_input_is_refused_before_anything_is_written(tmp_path, capsys, args, text):
     out = tmp_path / "st"

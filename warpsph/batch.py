@@ -175,13 +175,14 @@ class _BatchRecorder:
 class BatchSimulation:
     """B members of one case (``cases``, one per member; ``outs`` their run files) stepped together to t_end.
 
-    ``run()`` returns each member's summary (that of ``Simulation.run``). resume: continue every member from its
-    checkpoint (a member already complete stays frozen); max_steps: stop after that many batch steps (each
-    member's file closed "interrupted" with its checkpoint, as a solo run's ``--max-steps``).
+    ``run()`` returns each member's summary (that of ``Simulation.run``). resume: continue every member (or, a
+    list, those marked) from its checkpoint (a member already complete stays frozen); max_steps, wall_limit:
+    stop after that many batch steps or wall-clock seconds (each member's file closed "interrupted" with its
+    checkpoint, as a solo run's ``--max-steps``).
     """
 
     def __init__(self, cases, outs, device="auto", resume=False, capture=None, poll_every=None, dt_fixed=0.0,
-                 max_steps=None, quiet=True):
+                 max_steps=None, wall_limit=None, quiet=True):
         import warp as wp
 
         from warpsph.recorder import Recorder
@@ -194,7 +195,8 @@ class BatchSimulation:
         wp.config.log_level = wp.LOG_WARNING
         self.device = choose_device(device if device != "auto" else cases[0].run.device)
         self.t_end = cases[0].run_end_time
-        self.max_steps = max_steps
+        self.max_steps, self.wall_limit = max_steps, wall_limit
+        resume = list(resume) if isinstance(resume, (list, tuple)) else [bool(resume)] * len(cases)
         with wp.ScopedDevice(self.device):
             self.model, solos = build_batch(cases, self.device)
             self.state = State(self.model)
@@ -203,7 +205,7 @@ class BatchSimulation:
                              member=b) for b, m in enumerate(solos)]
         self.recorder = _BatchRecorder(recs)
         self.capture = self.device.startswith("cuda") if capture is None else bool(capture)
-        self.members = [Simulation(c, out=o, device=self.device, resume=resume, quiet=quiet, capture=self.capture,
+        self.members = [Simulation(c, out=o, device=self.device, resume=resume[b], quiet=quiet, capture=self.capture,
                                    pipeline=False, poll_every=poll_every, dt_fixed=dt_fixed,
                                    parts=(solos[b], MemberState(self.state, b), self.solver, recs[b]))
                         for b, (c, o) in enumerate(zip(cases, outs))]
@@ -287,7 +289,7 @@ class BatchSimulation:
                 t, step = self.state.t.numpy(), int(self.state.step.numpy().max())
                 if all(t[b] >= self.t_end * (1 - 1e-12) for b in active):
                     break
-                reason = self._stop_reason()
+                reason = self._stop_reason(wall0)
                 if reason is not None:
                     self._stop(active, summaries, "interrupted", reason, wall0)
                     return summaries
@@ -315,11 +317,13 @@ class BatchSimulation:
             k += 1
         self.launched += k
 
-    def _stop_reason(self):
+    def _stop_reason(self, wall0):
         import signal
 
         if self._stop_signal is not None:
             return f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
         if self.max_steps is not None and self.launched >= self.max_steps:
             return f"stopped after {self.launched} steps (max_steps)"
+        if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
+            return f"wall-time limit {self.wall_limit} s reached"
         return None

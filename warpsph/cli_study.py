@@ -24,7 +24,7 @@ def cmd_study_run(args):
     Ns = args.N  # None: the case's numerics.N, resolved below
     # argument checks first: nothing is read or written on bad input
     validate_request(kind, Ns if Ns is not None else [100], args.realisations, args.noise, engine, args.workers,
-                     args.scheduler, args.max_steps, args.wall_limit, args.grid_points)
+                     args.scheduler, args.max_steps, args.wall_limit, args.grid_points, args.batch)
     if args.device is not None and args.device not in ("auto", "cpu", "cuda") and \
             not (args.device.startswith("cuda:") and args.device[5:].isdigit()):
         raise StudyError(f"--device {args.device!r}: allowed: auto, cpu, cuda, cuda:K")
@@ -43,7 +43,8 @@ def cmd_study_run(args):
         manifest, results = run_study(manifest, cases, out, engine=engine, scheduler=args.scheduler,
                                       workers=args.workers, device=args.device, max_steps=args.max_steps,
                                       wall_limit=args.wall_limit, retry_failed=args.retry_failed,
-                                      quiet=args.quiet, grid_points=args.grid_points, log=_log(args.quiet))
+                                      quiet=args.quiet, grid_points=args.grid_points, log=_log(args.quiet),
+                                      batch=args.batch)
     except KeyboardInterrupt:
         print(f"warpsph study: interrupted; the manifest is up to date, run the same command to resume:\n  {command}",
               file=sys.stderr)
@@ -107,6 +108,8 @@ def register(subparsers):
             q.add_argument("--t-end", type=float, dest="t_end", help="run length in seconds (run.t_end)")
         q.add_argument("--out", help="study directory (default CASE_<kind>_N<N>)")
         q.add_argument("--engine", help="local (default: members one after another) | dask")
+        q.add_argument("--batch", type=int, default=1, metavar="B",
+                       help="local engine: step B members together in one batch (same N; docs/study.md)")
         q.add_argument("--scheduler", metavar="ADDRESS",
                        help="existing Dask scheduler, e.g. tcp://head:8786 (implies dask)")
         q.add_argument("--workers", type=int, metavar="K",

@@ -40,7 +40,7 @@ from warpsph.config import drop_added_defaults
 
 __all__ = [
     "StudyError", "ENGINES", "KINDS", "MANIFEST", "RESULTS_JSON", "RESULTS_MD", "CURVES", "DASK_HINT",
-    "validate_request", "plan_study", "run_study", "run_member", "member_file_state", "count_cuda_devices",
+    "validate_request", "plan_study", "run_study", "run_member", "run_batch", "member_file_state", "count_cuda_devices",
     "member_stats", "group_stats", "aggregate_series", "aggregate", "write_results", "format_markdown",
     "load_manifest", "PAPER_TABLE1",
 ]
@@ -100,8 +100,12 @@ def _case_hash(case_dict) -> str:
 
 # ====================================================================================================== input
 def validate_request(kind="ensemble", N=(100,), realisations=1, noise=0.0, engine="local", workers=None,
-                     scheduler=None, max_steps=None, wall_limit=None, grid_points=None):
+                     scheduler=None, max_steps=None, wall_limit=None, grid_points=None, batch=1):
     """Check the study arguments; raise StudyError naming the value and what is allowed."""
+    if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
+        raise StudyError(f"--batch {batch}: must be an integer >= 1 (members stepped together)")
+    if batch > 1 and engine != "local":
+        raise StudyError(f"--batch {batch}: only with the local engine (a Dask task runs one member)")
     if kind not in KINDS:
         raise StudyError(f"study kind {kind!r}: unknown; allowed: {', '.join(KINDS)}")
     Ns = list(N) if isinstance(N, (list, tuple)) else [N]
@@ -477,6 +481,70 @@ def _run_local(specs, on_result, log):
             break
 
 
+def _member_step(spec):
+    """The step number of a member's checkpoint (0: none, a fresh start): the members of one batch start on the
+    same step, so that the reordering cadence of each is that of its solo run (warpsph/batch.py)."""
+    from warpsph.simulation import checkpoint_path
+
+    ck = checkpoint_path(spec["path"])
+    if not os.path.exists(ck):
+        return 0
+    try:
+        with np.load(ck, allow_pickle=False) as z:
+            return int(z["step"])
+    except Exception:  # noqa: BLE001 - an unreadable checkpoint: its member's resume reports it
+        return -1
+
+
+def run_batch(specs):
+    """Run (or resume) the members of `specs` together as one batch (warpsph/batch.py BatchSimulation); one result
+    dict per spec, those of ``run_member``. A batch that cannot be built fails its members with its one-line
+    reason."""
+    from warpsph.batch import BatchSimulation
+    from warpsph.config import case_from_dict
+    from warpsph.simulation import checkpoint_path
+
+    t0 = time.time()
+    outs = [{"index": sp["index"], "host": socket.gethostname(), "pid": os.getpid(), "worker": None,
+             "cuda_visible_devices": os.environ.get("CUDA_VISIBLE_DEVICES"), "skipped": False, "resumed": False,
+             "ran": False, "error": None, "reason": "", "steps": 0, "wall_s": 0.0, "device": None} for sp in specs]
+    try:
+        cases = [case_from_dict(sp["case"]) for sp in specs]
+        resume = [os.path.exists(checkpoint_path(sp["path"])) and
+                  member_file_state(sp["path"], sp["case"], c.run_end_time)[0] in ("unfinished", "failed")
+                  for sp, c in zip(specs, cases)]
+        sim = BatchSimulation(cases, [sp["path"] for sp in specs], device=specs[0].get("device") or "auto",
+                              resume=resume, max_steps=specs[0].get("max_steps"),
+                              wall_limit=specs[0].get("wall_limit"), quiet=specs[0].get("quiet", True))
+        summaries = sim.run()
+        for o, r, res in zip(outs, resume, summaries):
+            o.update(device=sim.device, resumed=r, ran=True, status=res["status"], reason=res["reason"],
+                     steps=int(res["steps"]), error=res["reason"] if res["status"] == "failed" else None)
+    except Exception as e:  # noqa: BLE001 - report the batch's failure on its members
+        for o in outs:
+            o.update(status="failed", error=f"{type(e).__name__}: {e}", traceback=traceback.format_exc(limit=3))
+    wall = time.time() - t0
+    for o in outs:
+        o["wall_s"] = wall
+    return outs
+
+
+def _run_batches(specs, batch, on_result, log):
+    """The local engine with --batch: members of one N whose checkpoints are at one step, `batch` at a time."""
+    groups = {}
+    for sp in specs:
+        groups.setdefault((sp["case"]["numerics"]["N"], _member_step(sp)), []).append(sp)
+    for group in groups.values():
+        for k in range(0, len(group), batch):
+            results = run_batch(group[k:k + batch])
+            for res in results:
+                on_result(res)
+            if any(r.get("status") == "interrupted" and str(r.get("reason", "")).startswith("signal")
+                   for r in results):
+                log("warpsph study: interrupted by a signal; the remaining members are left for the next run")
+                return
+
+
 def _run_dask(specs, on_result, log, scheduler=None, workers=None, device="auto", quiet=False):
     _import_distributed()
     from distributed import Client, as_completed
@@ -586,13 +654,14 @@ def _study_status(members):
 
 
 def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None, device=None, max_steps=None,
-              wall_limit=None, retry_failed=False, quiet=False, grid_points=None, log=None):
+              wall_limit=None, retry_failed=False, quiet=False, grid_points=None, log=None, batch=1):
     """Run the members of a planned study in directory ``out`` (created), skipping finished ones and resuming
-    unfinished ones; then aggregate. Returns ``(manifest, results)``."""
+    unfinished ones; then aggregate. batch > 1: the local engine steps that many members together
+    (warpsph/batch.py). Returns ``(manifest, results)``."""
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     validate_request(manifest["kind"], manifest["definition"]["N"], manifest["definition"]["realisations"],
                      manifest["definition"]["noise"], engine, workers, scheduler, max_steps, wall_limit,
-                     grid_points)
+                     grid_points, batch)
     out = os.path.abspath(out)
     mpath = os.path.join(out, MANIFEST)
     if os.path.exists(out) and not os.path.isdir(out):
@@ -663,7 +732,9 @@ def run_study(manifest, cases, out, engine="local", scheduler=None, workers=None
 
         try:
             if todo:
-                if engine == "local":
+                if engine == "local" and batch > 1:
+                    _run_batches(todo, batch, on_result, log)
+                elif engine == "local":
                     _run_local(todo, on_result, log)
                 else:
                     _run_dask(todo, on_result, log, scheduler=scheduler, workers=workers, device=device, quiet=quiet)
