@@ -15,6 +15,10 @@ clock: the violent flow, with its free-surface particles and the order it has be
              reordering is timed separately and reported per step at `numerics.reorder_every`.
 The kernel profile is one eager step timed with Warp's activity timing (wp.timing_begin) on CUDA, launch by
 launch on the CPU.
+--batch B [B ...] times batches of B members instead (warpsph/batch.py: seeds 1..B, lattice noise 0.01 Δr, each
+member recording its series row as in a run): member-steps per second of the batch against the same members run
+one after another (B = 1 is the solo run), per N:
+    python tools/bench.py --device cuda:0 --N 25 50 100 --batch 1 2 4 10
 """
 import argparse
 import json
@@ -159,6 +163,49 @@ def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None, grid=0
     return r
 
 
+def bench_batch(N, device, steps, capture, B):
+    """ms per batch step and member-steps/s of B members of the heave tank at N (B = 1: one solo run's)."""
+    from warpsph.batch import _BatchRecorder, build_batch
+
+    cases = [load_case(os.path.join(ROOT, "heave_tank.toml"),
+                       overrides={"numerics.N": N, "run.periods": 100.0, "run.seed": 1 + b, "run.lattice_noise": 0.01})
+             for b in range(B)]
+    with wp.ScopedDevice(device):
+        if B == 1:
+            m = build_model(cases[0], device)
+            rec = Recorder(m, ring_capacity=max(4096, steps + 10))
+        else:
+            m, solos = build_batch(cases, device)
+            rec = _BatchRecorder([Recorder(s, ring_capacity=max(4096, steps + 10), member=b)
+                                  for b, s in enumerate(solos)])
+        st = State(m)
+        sol = SolverDeltaLES(m)
+        sol.reorder_every = 0
+        sol.step(st, recorder=rec)  # compile / load
+        if capture:
+            sol.capture(st, rec)
+        sol.step(st, recorder=rec)
+        wp.synchronize_device(device)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            sol.step(st, recorder=rec)
+        wp.synchronize_device(device)
+        dt_step = (time.perf_counter() - t0) / steps
+    return dict(N=N, device=device, B=B, n_fluid_member=m.nf_member, ms_per_step=dt_step * 1e3,
+                member_steps_per_s=B / dt_step, captured=capture)
+
+
+def batch_table(rows):
+    """The --batch table: each batch against its members one after another (the B = 1 row of its N)."""
+    print("| N | fluid per member | B | ms per batch step | member-steps/s | against solo, one after another |")
+    print("|---|---|---|---|---|---|")
+    solo = {r["N"]: r["member_steps_per_s"] for r in rows if r["B"] == 1}
+    for r in rows:
+        gain = f"{r['member_steps_per_s'] / solo[r['N']]:.2f}x" if r["N"] in solo else "-"
+        print(f"| {r['N']} | {r['n_fluid_member']} | {r['B']} | {r['ms_per_step']:.3f} | "
+              f"{r['member_steps_per_s']:.4g} | {gain} |")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--device", default="cuda:0")
@@ -174,10 +221,24 @@ def main(argv=None):
                    help="neighbour-grid cells per support (numerics.grid_cells_per_support; 0: auto); a pair of "
                         "lanes 9 with grid > 1 is skipped (the lanes split the unrefined grid)")
     p.add_argument("--profile-top", type=int, default=8, help="kernels listed per size in the profile table")
+    p.add_argument("--batch", type=int, nargs="+", default=None, metavar="B",
+                   help="time batches of B members (warpsph/batch.py) against the solo run (B = 1)")
     p.add_argument("--json", default=None)
     a = p.parse_args(argv)
     wp.init()
     rows = []
+    if a.batch:
+        for N in a.N:
+            for B in sorted(set([1] + a.batch)):
+                rows.append(bench_batch(N, a.device, a.steps, not a.no_capture, B))
+                print(json.dumps(rows[-1]), flush=True)
+        print(f"\ndevice: {a.device} ({wp.get_device(a.device).name}), warp {wp.__version__}, "
+              f"{time.strftime('%Y-%m-%d')}")
+        batch_table(rows)
+        if a.json:
+            with open(a.json, "w") as fh:
+                json.dump(rows, fh, indent=1)
+        return
     # a checkpoint is timed as saved (the slot order a run has up to reorder_every steps after its last sort) and
     # sorted once more ("checkpoint+sorted"): the difference is what the particle order costs the real run
     jobs = ([(None, o, c) for c in a.checkpoint for o in ("checkpoint", "checkpoint+sorted")] if a.checkpoint
