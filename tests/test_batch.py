@@ -27,11 +27,26 @@ def _datasets(path):
 
 
 def _differing(a, b):
-    """The datasets of run file a that differ from b's (NaN-aware, exact)."""
-    da, _ = _datasets(a)
-    db, _ = _datasets(b)
-    return [k for k in da if k not in db or da[k].shape != db[k].shape or not np.array_equal(da[k], db[k],
-                                                                                            equal_nan=True)]
+    """What of run file a differs from b's: every object's name, every dataset (NaN-aware, exact) and every
+    attribute but the run's identity (run_id)."""
+    out = []
+    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+        na, nb = [], []
+        fa.visit(na.append)
+        fb.visit(nb.append)
+        if na != nb:
+            return [f"objects {sorted(set(na) ^ set(nb))}"]
+        for name in [""] + na:
+            oa, ob = (fa[name], fb[name]) if name else (fa, fb)
+            keys = (set(oa.attrs) | set(ob.attrs)) - {"run_id"}
+            out += [f"{name}@{k}" for k in keys if k not in oa.attrs or k not in ob.attrs
+                    or not np.array_equal(oa.attrs[k], ob.attrs[k])]
+            if isinstance(oa, h5py.Dataset):
+                x, y = np.asarray(oa[()]), np.asarray(ob[()])
+                same = np.array_equal(x, y, equal_nan=x.dtype.kind == "f") if x.shape == y.shape else False
+                if not same:
+                    out.append(name)
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +80,11 @@ def test_batch_equals_solo_runs(heave_case, solo_runs, tmp_path):
     assert len(_datasets(outs[0])[0]["frames/t"]) >= 2
 
 
-def test_member_files_analyze(heave_case, solo_runs, tmp_path):
-    """A member's file is a run file like its solo run's: warpsph analyze gives the same result but for the path
-    and the run's identity."""
+def test_member_files_analyze_plot_replay(heave_case, solo_runs, tmp_path):
+    """A member's file is a run file like its solo run's: warpsph analyze gives the solo result, plot draws it,
+    replay converts it."""
     from warpsph.analysis import analyze_file
+    from warpsph.cli import main
 
     sim, outs = _batch(heave_case, tmp_path)
     sim.run()
@@ -76,7 +92,12 @@ def test_member_files_analyze(heave_case, solo_runs, tmp_path):
     assert r["meta"]["status"] == "complete"
     for k in ("closure", "regression_full", "dt_bounds", "weak_compressibility", "split"):
         assert r[k] == ref[k], k
-    assert r["meta"]["n_fluid"] == ref["meta"]["n_fluid"] and r["meta"]["n_samples"] == ref["meta"]["n_samples"]
+    pytest.importorskip("matplotlib")
+    assert main(["plot", outs[1], "--figure", "ediss", "--out", str(tmp_path / "e.png")]) == 0
+    assert os.path.getsize(tmp_path / "e.png") > 0
+    pytest.importorskip("rerun")
+    assert main(["replay", outs[1], "--out", str(tmp_path / "m.rrd")]) == 0
+    assert os.path.getsize(tmp_path / "m.rrd") > 0
 
 
 def test_failing_member_stops_alone(heave_case, solo_runs, tmp_path):
