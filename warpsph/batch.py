@@ -281,8 +281,9 @@ class BatchSimulation:
             self.state.host_step = None
             if self.capture:
                 self.solver.capture(self.state, self.recorder)
-            ck = self.members[0].case.output.checkpoint_every_steps
-            last_ck = int(self.state.step.numpy().max())
+            out = self.members[0].case.output
+            ck, ck_secs = out.checkpoint_every_steps, out.checkpoint_every_seconds
+            last_ck, last_wall = int(self.state.step.numpy().max()), time.time()
             while active:
                 self._steps()
                 active = self._poll(active, summaries, wall0)
@@ -293,10 +294,10 @@ class BatchSimulation:
                 if reason is not None:
                     self._stop(active, summaries, "interrupted", reason, wall0)
                     return summaries
-                if ck and step - last_ck >= ck:
-                    for b in active:
+                if (ck and step - last_ck >= ck) or (ck_secs and time.time() - last_wall >= ck_secs):
+                    for b in active:  # on the solo run's cadences (output.checkpoint_every_steps / _seconds)
                         self.members[b].write_checkpoint()
-                    last_ck = step
+                    last_ck, last_wall = step, time.time()
             if active:  # the final sample at t_end of every member still running
                 self.solver.evaluate(self.state, self.recorder)
                 for b in self._poll(active, summaries, wall0):
