@@ -131,11 +131,17 @@ def test_killed_batch_resumes(heave_case, solo_runs, tmp_path):
         assert _differing(solo, out) == []
 
 
-def test_batch_refuses_mixed_cases(heave_case):
+def test_batch_refuses_what_it_cannot_hold(heave_case, case_file):
+    """Members of different cases, the settling and the tank on a spring: one-line BatchErrors."""
+    from warpsph.config import load_case
+
     with pytest.raises(BatchError, match="differs from member 0 in numerics.N"):
         check_members([_member(heave_case, 1), _member(heave_case, 2, **{"numerics.N": 10})])
     with pytest.raises(BatchError, match="settle_time"):
         build_batch([_member(heave_case, 1, **{"run.settle_time": 0.01})] * 2)
+    sdof = load_case(case_file("slowd_release"), overrides={"numerics.N": 8})
+    with pytest.raises(BatchError, match="'sdof'"):
+        check_members([sdof, sdof])
 
 
 def test_study_ensemble_batch_resumes_per_member(tmp_path):
