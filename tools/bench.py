@@ -163,8 +163,24 @@ def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None, grid=0
     return r
 
 
+def _time_steps(sol, st, rec, steps, capture, device):
+    """Seconds per step of `sol` on `st` with the recorder `rec` (None: the solver alone), captured or eager."""
+    sol.graph = None
+    sol.step(st, recorder=rec)  # compile / load
+    if capture:
+        sol.capture(st, rec)
+    sol.step(st, recorder=rec)
+    wp.synchronize_device(device)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sol.step(st, recorder=rec)
+    wp.synchronize_device(device)
+    return (time.perf_counter() - t0) / steps
+
+
 def bench_batch(N, device, steps, capture, B):
-    """ms per batch step and member-steps/s of B members of the heave tank at N (B = 1: one solo run's)."""
+    """ms per batch step and member-steps/s of B members of the heave tank at N (B = 1: one solo run's), with the
+    members' recorders (as in a run) and without (the solver alone)."""
     from warpsph.batch import _BatchRecorder, build_batch
 
     cases = [load_case(os.path.join(ROOT, "heave_tank.toml"),
@@ -173,37 +189,30 @@ def bench_batch(N, device, steps, capture, B):
     with wp.ScopedDevice(device):
         if B == 1:
             m = build_model(cases[0], device)
-            rec = Recorder(m, ring_capacity=max(4096, steps + 10))
+            rec = Recorder(m, ring_capacity=max(4096, 2 * steps + 10))
         else:
             m, solos = build_batch(cases, device)
-            rec = _BatchRecorder([Recorder(s, ring_capacity=max(4096, steps + 10), member=b)
+            rec = _BatchRecorder([Recorder(s, ring_capacity=max(4096, 2 * steps + 10), member=b)
                                   for b, s in enumerate(solos)])
         st = State(m)
         sol = SolverDeltaLES(m)
         sol.reorder_every = 0
-        sol.step(st, recorder=rec)  # compile / load
-        if capture:
-            sol.capture(st, rec)
-        sol.step(st, recorder=rec)
-        wp.synchronize_device(device)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            sol.step(st, recorder=rec)
-        wp.synchronize_device(device)
-        dt_step = (time.perf_counter() - t0) / steps
+        dt_step = _time_steps(sol, st, rec, steps, capture, device)
+        dt_bare = _time_steps(sol, st, None, steps, capture, device)
     return dict(N=N, device=device, B=B, n_fluid_member=m.nf_member, ms_per_step=dt_step * 1e3,
-                member_steps_per_s=B / dt_step, captured=capture)
+                ms_per_step_no_recorder=dt_bare * 1e3, member_steps_per_s=B / dt_step, captured=capture)
 
 
 def batch_table(rows):
     """The --batch table: each batch against its members one after another (the B = 1 row of its N)."""
-    print("| N | fluid per member | B | ms per batch step | member-steps/s | against solo, one after another |")
-    print("|---|---|---|---|---|---|")
+    print("| N | fluid per member | B | ms per batch step | without recorders | member-steps/s | "
+          "against solo, one after another |")
+    print("|---|---|---|---|---|---|---|")
     solo = {r["N"]: r["member_steps_per_s"] for r in rows if r["B"] == 1}
     for r in rows:
         gain = f"{r['member_steps_per_s'] / solo[r['N']]:.2f}x" if r["N"] in solo else "-"
         print(f"| {r['N']} | {r['n_fluid_member']} | {r['B']} | {r['ms_per_step']:.3f} | "
-              f"{r['member_steps_per_s']:.4g} | {gain} |")
+              f"{r['ms_per_step_no_recorder']:.3f} | {r['member_steps_per_s']:.4g} | {gain} |")
 
 
 def main(argv=None):
