@@ -131,6 +131,21 @@ def test_killed_batch_resumes(heave_case, solo_runs, tmp_path):
         assert _differing(solo, out) == []
 
 
+def test_member_with_a_corrupt_checkpoint_fails_alone(heave_case, solo_runs, tmp_path):
+    """Resuming a stopped batch whose member 1 has a corrupt checkpoint: that member fails with its solo run's
+    one-line error, the others resume and end with their solo files."""
+    sim, outs = _batch(heave_case, tmp_path, max_steps=10)
+    sim.run()
+    with open(outs[1] + ".ckpt.npz", "r+b") as fh:
+        fh.write(b"\0" * 64)
+    sim, outs = _batch(heave_case, tmp_path, resume=True)
+    res = sim.run()
+    assert [r["status"] for r in res] == ["complete", "failed", "complete"]
+    assert "checkpoint" in res[1]["reason"] and "\n" not in res[1]["reason"]
+    for k in (0, 2):
+        assert _differing(solo_runs[k], outs[k]) == []
+
+
 def test_batch_refuses_what_it_cannot_hold(heave_case, case_file):
     """Members of different cases, the settling and the tank on a spring: one-line BatchErrors."""
     from warpsph.config import load_case

@@ -220,10 +220,20 @@ class BatchSimulation:
         wp.copy(self.solver.t_stop[b:b + 1], self.state.t[b:b + 1])
 
     def _open(self, summaries, wall0):
-        """Open every member (resume or start); those with nothing left to run are frozen. Returns the open."""
+        """Open every member (resume or start); those with nothing left to run, or that cannot be opened (a
+        corrupt checkpoint, a locked file: the one-line error of its solo run), are frozen. Returns the open."""
+        from warpsph.io_hdf5 import RunFileError
+        from warpsph.simulation import RunStopped
+
         active = []
         for b, sim in enumerate(self.members):
-            if sim._open():
+            try:
+                opened = sim._open()
+            except (RunFileError, RunStopped, OSError, ValueError, RuntimeError) as e:
+                self._freeze(b)
+                summaries[b] = sim._summary("failed", str(e), 0, wall0)
+                continue
+            if opened:
                 active.append(b)
                 continue
             self._freeze(b)
