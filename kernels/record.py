@@ -6,7 +6,7 @@ so the host reads the device only when it polls.
 """
 import warp as wp
 
-from .budget import MAX_COLUMNS, N_MAX, N_SUM, N_WORK, SUM_COLUMNS, WORK_COLUMNS
+from .budget import MAX_COLUMNS, N_MAX, N_MAX_C, N_SUM, N_SUM_C, N_WORK, N_WORK_C, SUM_COLUMNS, WORK_COLUMNS
 from .measure import N_WALL_COL, WALL_COLUMNS
 
 wp.set_module_options({"enable_backward": False})
@@ -30,9 +30,6 @@ N_ROW = len(ROW_COLUMNS)
 def row_columns(probe_names=(), gauge_names=()):
     """The columns of a row: ROW_COLUMNS, then p_probe_<name> per named probe and eta_<name> per wave gauge."""
     return ROW_COLUMNS + [f"p_probe_{n}" for n in probe_names] + [f"eta_{n}" for n in gauge_names]
-N_SUM_C = wp.constant(N_SUM)
-N_MAX_C = wp.constant(N_MAX)
-N_WORK_C = wp.constant(N_WORK)
 
 
 @wp.kernel
