@@ -146,8 +146,10 @@ def test_member_with_a_corrupt_checkpoint_fails_alone(heave_case, solo_runs, tmp
         assert _differing(solo_runs[k], outs[k]) == []
 
 
-def test_batch_refuses_what_it_cannot_hold(heave_case, case_file):
-    """Members of different cases, the settling and the tank on a spring: one-line BatchErrors."""
+def test_batch_refuses_what_it_cannot_hold(heave_case, case_file, monkeypatch, tmp_path):
+    """Members of different cases, the settling, the tank on a spring, more memory than the device has: one-line
+    BatchErrors, before anything is allocated."""
+    from warpsph import simulation
     from warpsph.config import load_case
 
     with pytest.raises(BatchError, match="differs from member 0 in numerics.N"):
@@ -157,6 +159,10 @@ def test_batch_refuses_what_it_cannot_hold(heave_case, case_file):
     sdof = load_case(case_file("slowd_release"), overrides={"numerics.N": 8})
     with pytest.raises(BatchError, match="'sdof'"):
         check_members([sdof, sdof])
+    one = simulation.memory_estimate(_member(heave_case, 1))
+    monkeypatch.setattr(simulation, "device_memory", lambda device: 2.5 * one)  # room for 2 members
+    with pytest.raises(BatchError, match="a batch of 3 members needs at least"):
+        _batch(heave_case, tmp_path)
 
 
 def test_study_ensemble_batch_resumes_per_member(tmp_path):

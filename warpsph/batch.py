@@ -186,7 +186,7 @@ class BatchSimulation:
         import warp as wp
 
         from warpsph.recorder import Recorder
-        from warpsph.simulation import Simulation, choose_device
+        from warpsph.simulation import Simulation, choose_device, device_memory, memory_estimate
         from warpsph.solver import SolverDeltaLES
         from warpsph.state import State
 
@@ -197,6 +197,10 @@ class BatchSimulation:
         self.t_end = cases[0].run_end_time
         self.max_steps, self.wall_limit = max_steps, wall_limit
         resume = list(resume) if isinstance(resume, (list, tuple)) else [bool(resume)] * len(cases)
+        need, have = len(cases) * memory_estimate(cases[0]), device_memory(self.device)
+        if need > have:  # before allocating: B members take B times one member's memory
+            raise BatchError(f"a batch of {len(cases)} members needs at least {need / 2**30:.3g} GiB on "
+                             f"{self.device}, more than its {have / 2**30:.3g} GiB; use a smaller --batch")
         with wp.ScopedDevice(self.device):
             self.model, solos = build_batch(cases, self.device)
             self.state = State(self.model)
