@@ -112,31 +112,16 @@ def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None, grid=0
         t_reorder = None
         if every and order in ("reordered", "checkpoint+sorted"):
             sol._reorder_launches(st)  # compile, and sort the scrambled slots by cell
-            wp.synchronize_device(device)
-            t0 = time.perf_counter()
-            for _ in range(5):
-                sol._reorder_launches(st)
-            wp.synchronize_device(device)
-            t_reorder = (time.perf_counter() - t0) / 5
+            t_reorder = _seconds_per_call(lambda: sol._reorder_launches(st), 5, device)
         sol.step(st, recorder=rec)
-        wp.synchronize_device(device)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            sol.step(st, recorder=rec)
-        wp.synchronize_device(device)
-        dt_step = (time.perf_counter() - t0) / steps
+        dt_step = _seconds_per_call(lambda: sol.step(st, recorder=rec), steps, device)
         prof = kernel_profile(sol, st, device, rec)
         # neighbour statistics and the bare neighbour-count ceiling over the same particles
         cnt = wp.zeros(m.n_total, dtype=int)
         wp.launch(neighbors.count_neighbors, m.n_total, inputs=[m.params, sol.grid.id, st.x, cnt])
         nn = cnt.numpy()
-        reps = 20
-        wp.synchronize_device(device)
-        t0 = time.perf_counter()
-        for _ in range(reps):
-            wp.launch(neighbors.count_neighbors, m.n_total, inputs=[m.params, sol.grid.id, st.x, cnt])
-        wp.synchronize_device(device)
-        t_count = (time.perf_counter() - t0) / reps
+        t_count = _seconds_per_call(lambda: wp.launch(neighbors.count_neighbors, m.n_total,
+                                                      inputs=[m.params, sol.grid.id, st.x, cnt]), 20, device)
         mem = None
         if device.startswith("cuda"):
             free, total = wp.get_device(device).free_memory, wp.get_device(device).total_memory
@@ -170,12 +155,17 @@ def _time_steps(sol, st, rec, steps, capture, device):
     if capture:
         sol.capture(st, rec)
     sol.step(st, recorder=rec)
+    return _seconds_per_call(lambda: sol.step(st, recorder=rec), steps, device)
+
+
+def _seconds_per_call(fn, reps, device):
+    """Wall seconds per call of fn over reps calls, the device synchronised before and after."""
     wp.synchronize_device(device)
     t0 = time.perf_counter()
-    for _ in range(steps):
-        sol.step(st, recorder=rec)
+    for _ in range(reps):
+        fn()
     wp.synchronize_device(device)
-    return (time.perf_counter() - t0) / steps
+    return (time.perf_counter() - t0) / reps
 
 
 def bench_batch(N, device, steps, capture, B):
