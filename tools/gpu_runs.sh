@@ -35,6 +35,9 @@
 #   sdof             the tank on a spring (docs/sdof.md): slowd_release and slowd_release_oil at N = NSD (default
 #                    100), side by side, WSD s each (default 450); resumes in /tmp/sdof on a warm machine; the run
 #                    files (series, snapshots of x and p every 0.25 s) come back in $OUT;
+#   batch            batched members (warpsph/batch.py, docs/performance.md): tools/batch_check.py (each member of a
+#                    batch against its solo run, N = 25 over 0.3 T) and tools/bench.py --batch 1 2 4 10 32 at N = BB
+#                    (default 25 50 100; member-steps per second against members one after another);
 #   ensemble         the Table I ensemble at N = 100 (10 members, 1 % noise) towards 8 T, members one after another
 #                    for at most WENS seconds in all (SIGINT then: the running member checkpoints); it resumes in place
 #                    on a warm machine, or from ENS_DIR (a carried dir holding table1.tgz.part* of an earlier call).
@@ -180,6 +183,10 @@ EOF
       done
       wait
       tail -n 3 $D/*.log >> "$L"; cp $D/*.h5 "$OUT"/ ;;
+    batch)
+      python3 tools/batch_check.py --device cuda:0 --N 25 --periods 0.3 >> "$L" 2>&1
+      python3 tools/bench.py --device cuda:0 --N ${BB:-25 50 100} --batch 1 2 4 10 32 --steps 200 \
+        --json "$OUT"/bench_batch.json >> "$L" 2>&1 ;;
     ensemble)
       # the study lives in /tmp/ens on the device (kept while the machine stays warm, so back-to-back calls resume
       # it in place); a copy is packed into $OUT at the end of every call
