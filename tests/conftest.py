@@ -4,6 +4,14 @@ import os
 import pytest
 
 
+def pytest_collection_modifyitems(config, items):
+    """The slow physics runs first, each group in file order (a stable sort). Under `--dist loadgroup` (the README's
+    command) pytest-xdist hands the tests out one at a time in this order as the workers free up, so the
+    minute-long runs spread over both workers at the start and the short tests fill the gaps at the end, instead
+    of one worker finishing a long run while the other idles. (Under the default `--dist load` the first worker
+    would take a whole initial chunk of consecutive tests, all of the slow ones.)"""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
 
 def _warp():
     import warp as wp
