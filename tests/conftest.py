@@ -5,12 +5,24 @@ import pytest
 
 
 def pytest_collection_modifyitems(config, items):
-    """The slow physics runs first, each group in file order (a stable sort). Under `--dist loadgroup` (the README's
-    command) pytest-xdist hands the tests out one at a time in this order as the workers free up, so the
-    minute-long runs spread over both workers at the start and the short tests fill the gaps at the end, instead
-    of one worker finishing a long run while the other idles. (Under the default `--dist load` the first worker
-    would take a whole initial chunk of consecutive tests, all of the slow ones.)"""
+    """The order and grouping pytest-xdist schedules by under `--dist loadgroup` (the README's command), which hands
+    the tests out one at a time, in this order, as the workers free up:
+    - the slow physics runs first, each group in file order (a stable sort), so the minute-long runs spread over
+      both workers at the start and the short tests fill the gaps at the end, instead of one worker finishing a
+      long run while the other idles (under the default `--dist load` the first worker would take a whole initial
+      chunk of consecutive tests, all of the slow ones);
+    - the tests of a module that share a module-scoped fixture go to one worker (an `xdist_group` per module), so
+      its set-up (the N = 25 heave run of test_physics: 3.5 min) is computed once, not on both workers."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    for item in items:
+        if _uses_module_fixture(item):
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+
+
+def _uses_module_fixture(item):
+    info = getattr(item, "_fixtureinfo", None)
+    defs = getattr(info, "name2fixturedefs", {})
+    return any(d and d[-1].scope in ("module", "class", "package") for d in defs.values())
 
 
 def _warp():

@@ -142,7 +142,6 @@ def heave_run(heave_case):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("heave_N25")  # one worker computes the shared run
 def test_heave_N25_finite_and_jets_hit_the_roof(heave_run):
     case, m, st, ser, t_hit, finite = heave_run
     assert finite and np.all(np.isfinite(ser["E_K"]))
@@ -151,7 +150,6 @@ def test_heave_N25_finite_and_jets_hit_the_roof(heave_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("heave_N25")  # one worker computes the shared run
 def test_heave_N25_keeps_particles_inside(heave_run):
     """Through the first roof impact and the bottom impact (1 T) no fluid particle gets past the first
     dummy layer (Δr/2 beyond the wall line). Before the wall clip of the shifting (docs/walls.md) films on the
@@ -161,7 +159,6 @@ def test_heave_N25_keeps_particles_inside(heave_run):
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("heave_N25")  # one worker computes the shared run
 def test_energy_budget_closes_on_violent_heave(heave_run):
     """The energy budget: closure ε < 1e-3 ΔE, R_FF at round-off, frame identity (29) to 1e-9, dissipative signs."""
     case, m, st, ser, t_hit, finite = heave_run
