@@ -7,7 +7,7 @@ signal lost and the run gone on to its end), is a defect. The scan starts at the
 installed its hold (cli.SignalHold, at build_parser): before it are Python's own start, the import of warpsph.cli
 and the first lines of main(), where no handler of ours is installed yet.
 
-    python tools/sigint_scan.py [--stride 500] [--last 80000] [--jobs 2]
+    python tools/sigint_scan.py [--stride 500] [--first K] [--last 80000] [--jobs 2]
 """
 from __future__ import annotations
 
@@ -64,6 +64,7 @@ def call_of(name, site, out_dir):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--stride", type=int, default=500, help="calls between two trials")
+    ap.add_argument("--first", type=int, default=None, help="first call tried (default: main()'s hold in place)")
     ap.add_argument("--last", type=int, default=None, help="last call tried (default: the run loop's start)")
     ap.add_argument("--jobs", type=int, default=2, help="trials side by side")
     a = ap.parse_args(argv)
@@ -71,7 +72,8 @@ def main(argv=None):
         with open(os.path.join(tmp, "sitecustomize.py"), "w") as f:
             f.write(SITECUSTOMIZE)
         start = call_of("main", tmp, tmp)
-        first, last = call_of("build_parser", tmp, tmp), a.last or call_of("_advance", tmp, tmp)
+        hold = call_of("build_parser", tmp, tmp)
+        first, last = max(a.first or hold, hold), a.last or call_of("_advance", tmp, tmp)
         ks = list(range(first, last + 1, a.stride))
         with ThreadPoolExecutor(a.jobs) as pool:
             results = list(pool.map(lambda k: (k, *trial(k, tmp, tmp)), ks))
@@ -82,7 +84,7 @@ def main(argv=None):
         tally[kind] += 1
         if kind not in ("exit 130", "exit 3"):
             bad.append((k, kind, err.strip().splitlines()[-1] if err.strip() else ""))
-    print(f"SIGINT at calls {first}..{last} (main() entered at call {start}, the hold in place from {first}), "
+    print(f"SIGINT at calls {first}..{last} (main() entered at call {start}, the hold in place from {hold}), "
           f"every {a.stride}: {len(ks)} trials")
     print("| outcome | trials |\n|---|---|")
     for kind, n in sorted(tally.items()):
