@@ -333,12 +333,14 @@ class BatchSimulation:
         self.launched += k
 
     def _stop_reason(self, wall0):
-        import signal
+        from warpsph.simulation import stop_message
 
         if self._stop_signal is not None:
-            return f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
-        if self.max_steps is not None and self.launched >= self.max_steps:
-            return f"stopped after {self.launched} steps (max_steps)"
-        if self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
-            return f"wall-time limit {self.wall_limit} s reached"
-        return None
+            due = "signal"
+        elif self.max_steps is not None and self.launched >= self.max_steps:
+            due = "max_steps"
+        elif self.wall_limit is not None and time.time() - wall0 > self.wall_limit:
+            due = "wall"
+        else:
+            return None
+        return stop_message(due, self._stop_signal, self.launched, self.wall_limit)

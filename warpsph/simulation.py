@@ -816,17 +816,23 @@ class Simulation:
 
     def _stop_reason(self, due):
         """(status, reason) of a poll that ends the loop short of t_end, or None."""
-        if due == "signal":
-            return "interrupted", f"signal {signal.Signals(self._stop_signal).name}; resume with --resume"
-        if due == "max_steps":
-            return "interrupted", f"stopped after {self.launched} steps (max_steps)"
-        if due == "wall":
-            return "interrupted", f"wall-time limit {self.wall_limit} s reached"
+        if due in ("signal", "max_steps", "wall"):
+            return "interrupted", stop_message(due, self._stop_signal, self.launched, self.wall_limit)
         if due == "callback":
             return "interrupted", self._cb_stop
         if due == "pause":
             return "paused", f"at t = {float(self.state.t.numpy()[0]):.6g} s"
         return None
+
+
+def stop_message(due, signum=None, launched=0, wall_limit=None):
+    """The reason a run (or a batch of members, warpsph/batch.py) gives for stopping short of t_end at a signal,
+    at max_steps or at its wall-time limit."""
+    if due == "signal":
+        return f"signal {signal.Signals(signum).name}; resume with --resume"
+    if due == "max_steps":
+        return f"stopped after {launched} steps (max_steps)"
+    return f"wall-time limit {wall_limit} s reached"
 
 
 class _Callback:
