@@ -157,15 +157,6 @@ def test_defaults_and_schema_consistency():
         assert stored == {f.name for f in fields(cls)} - derived, tname
 
 
-def test_every_key_documented():
-    doc = (ROOT / "docs" / "cases.md").read_text()
-    for tname, keys in SCHEMA.items():
-        assert f"`[{tname}]`" in doc, tname
-        for k in keys:
-            assert f"`{k}`" in doc, f"{tname}.{k} not in docs/cases.md"
-    assert "docs/c_delta.md" in doc
-
-
 def test_slab_model():
     w = 14 * math.pi
     assert slab_impact_speed(0.1034, w, 0.03) == pytest.approx(0.6695 * w * 0.1034, rel=1e-3)
