@@ -61,12 +61,23 @@ def call_of(name, site, out_dir):
     return int(line.rsplit(" ", 1)[1])
 
 
+def positive(text):
+    """An argparse type: an integer >= 1 (a stride or a job count of 0 would make no trials or no workers)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return n
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--stride", type=int, default=500, help="calls between two trials")
+    ap.add_argument("--stride", type=positive, default=500, help="calls between two trials")
     ap.add_argument("--first", type=int, default=None, help="first call tried (default: main()'s hold in place)")
     ap.add_argument("--last", type=int, default=None, help="last call tried (default: the run loop's start)")
-    ap.add_argument("--jobs", type=int, default=2, help="trials side by side")
+    ap.add_argument("--jobs", type=positive, default=2, help="trials side by side")
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         with open(os.path.join(tmp, "sitecustomize.py"), "w") as f:
