@@ -16,9 +16,6 @@ from warpsph.analysis import analyze_file, format_report  # noqa: E402
 from warpsph.config import load_case, parse_overrides  # noqa: E402
 from warpsph.simulation import Simulation, SimulationError  # noqa: E402
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
-
-
 def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--N", type=int, default=100)
@@ -33,8 +30,17 @@ def main(argv=None):
     a = p.parse_args(argv)
     ov = {"numerics.N": a.N, "run.periods": a.periods, "output.snapshot_every": 1.0, "output.fields": ["x", "muT_mu"],
           "output.series_every": max(1, a.N // 25)}
-    ov.update(parse_overrides(a.set))
-    case = load_case(os.path.join(ROOT, a.case + ".toml"), overrides=ov)
+    try:  # bad input (a case key, an unwritable folder, a corrupt file to resume) ends in one line
+        ov.update(parse_overrides(a.set))
+        case = load_case(a.case, overrides=ov)  # a path, or the name of a shipped case
+        os.makedirs(a.out, exist_ok=True)
+        run_and_report(a, case)
+    except (ValueError, OSError) as exc:  # CaseError, RunFileError and AnalysisError are ValueErrors
+        raise SystemExit(f"heave_validation.py: {exc}") from None
+
+
+def run_and_report(a, case):
+    """Run (or resume) the case into a.out and print its analysis, also written as JSON beside the run file."""
     tag = "_".join([f"heave_N{a.N}"] + [s.split("=")[0].split(".")[-1] for s in a.set])
     out = os.path.join(a.out, tag + ".h5")
     t0 = time.time()
