@@ -17,6 +17,7 @@ from warpsph.analysis import (
     main,
     parse_time,
     semi_period_peaks,
+    snapshot_statistics,
     first_burst,
     rate_per_period,
     regress_rate,
@@ -541,3 +542,27 @@ def test_first_burst_marks_the_onset_of_a_continuous_dissipation():
     assert fb["P_mean"] == pytest.approx((E[0] - E[-1]) / (t[-1] - t[0]))
     with pytest.raises(AnalysisError):
         first_burst(t, 0.01 * t, T)
+
+
+def test_snapshot_statistics_from_the_fields_the_snapshots_hold(tmp_path):
+    """The eddy viscosity's percentiles need only muT_mu in the snapshots (a run that saves x and muT_mu, as the
+    long validation runs do, still reports them), and the share of particle-time above c0/10 only u: two frames of
+    four particles, μ_T/μ 1…8 (median 4.5, max 8) and two of eight speeds above the 4 m/s limit."""
+    p = tmp_path / "snap.h5"
+    make_run_file(p)
+    with h5py.File(p, "a") as f:
+        fr = f.create_group("frames")
+        fr["t"] = [0.0, 0.1]
+        fr["muT_mu"] = np.arange(1.0, 9.0, dtype=np.float32).reshape(2, 4)
+    snap = snapshot_statistics(str(p), 4.0, 16000.0)
+    assert snap["muT_mu_p50"] == pytest.approx(4.5) and snap["muT_mu_max"] == pytest.approx(8.0)
+    assert "speed_above_limit_fraction" not in snap
+    wc = analyze_file(str(p))["weak_compressibility"]
+    assert "speed_above_limit_fraction" not in wc
+    with h5py.File(p, "a") as f:
+        u = np.zeros((2, 4, 2), np.float32)
+        u[0, 0, 0], u[1, 3, 1] = 5.0, -4.5
+        f["frames"]["u"] = u
+    snap = snapshot_statistics(str(p), 4.0, 16000.0)
+    assert snap["speed_above_limit_fraction"] == pytest.approx(2 / 8)
+    assert snap["muT_mu_p99"] == pytest.approx(np.percentile(np.arange(1.0, 9.0), 99))

@@ -317,7 +317,7 @@ def _weak_compressibility_block(path, S, rho0, c0, notes):
     """(eq. 4 from the series' maxima and the share of snapshot samples beyond it, the snapshot statistics)."""
     wc = weak_compressibility(S, rho0, c0, notes)
     snap = snapshot_statistics(path, wc["speed_limit"], wc["pressure_limit"])
-    if snap is not None:
+    if snap is not None and "speed_above_limit_fraction" in snap:  # snapshots without u: no share
         wc["speed_above_limit_fraction"] = snap["speed_above_limit_fraction"]
         wc["pressure_above_limit_fraction"] = snap["pressure_above_limit_fraction"]
     return wc, snap

@@ -46,24 +46,28 @@ def snapshot_statistics(path, speed_limit: float, pressure_limit: float) -> Opti
     """Statistics over particle-time from the snapshots, frame by frame (N = 800 files do not fit in memory at
     once): the share of particle samples faster than c0/10 or with |p| above ρ0 c0²/100 (eq. 4 as a fraction,
     not only its maxima), and the percentiles 50 / 99 / max of μ_T/μ pooled over every snapshot, with the largest
-    per-snapshot 99th percentile (the paper: μ_T/μ "up to 25" at N = 200). None without snapshots."""
+    per-snapshot 99th percentile (the paper: μ_T/μ "up to 25" at N = 200). Each from the fields the snapshots hold
+    (the shares need u, the percentiles muT_mu); None without either."""
     with open_analysed(path) as f:
-        if "frames" not in f or "u" not in f["frames"] or f["frames"]["u"].shape[0] == 0:
+        fr = f["frames"] if "frames" in f else {}
+        has = [k for k in ("u", "muT_mu") if k in fr and fr[k].shape[0] > 0]
+        if not has:
             return None
-        fr = f["frames"]
-        n = fr["u"].shape[0]
+        n = fr[has[0]].shape[0]
         fast = high = total = 0
         mut = []
-        for k in range(n):
-            speed = np.linalg.norm(np.asarray(fr["u"][k], np.float64), axis=1)
-            fast += int(np.count_nonzero(speed > speed_limit))
-            total += speed.size
-            if "p" in fr:
-                high += int(np.count_nonzero(np.abs(np.asarray(fr["p"][k])) > pressure_limit))
-            if "muT_mu" in fr:
+        for k in range(n):  # each statistic from the fields saved: speeds need u, the eddy viscosity muT_mu
+            if "u" in has:
+                speed = np.linalg.norm(np.asarray(fr["u"][k], np.float64), axis=1)
+                fast += int(np.count_nonzero(speed > speed_limit))
+                total += speed.size
+                if "p" in fr:
+                    high += int(np.count_nonzero(np.abs(np.asarray(fr["p"][k])) > pressure_limit))
+            if "muT_mu" in has:
                 mut.append(np.asarray(fr["muT_mu"][k], np.float32))
-    out = {"snapshots": n, "speed_above_limit_fraction": fast / total if total else float("nan"),
-           "pressure_above_limit_fraction": high / total if total else float("nan")}
+    out = {"snapshots": n}
+    if total:
+        out["speed_above_limit_fraction"], out["pressure_above_limit_fraction"] = fast / total, high / total
     if mut:
         allm = np.concatenate(mut)
         out["muT_mu_p50"], out["muT_mu_p99"], out["muT_mu_max"] = (float(np.percentile(allm, 50)),
