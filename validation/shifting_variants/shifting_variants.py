@@ -1,17 +1,19 @@
 """Where the energy goes with each treatment of the particle shifting (docs/shifting.md).
 
     python validation/shifting_variants/shifting_variants.py run   --N 100 --periods 4 --out DIR [--device cuda:0] [--only a,b] [--jobs N]
+                                                                   [--set KEY=VALUE ...]
     python validation/shifting_variants/shifting_variants.py table DIR [--per-period]
 
-`run` starts one `warpsph run heave_tank` per variant (the shipped case, unperturbed lattice, seed 0; all at once
-unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose file is incomplete is resumed from its checkpoint
-towards --periods (so a complete run of fewer periods is extended), so the command can be repeated across device
-calls. `table` prints one row per variant
-from the files: the works E_shift, E_δ, E_B, E_V, E_Vturb and E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end,
-the largest per-period increment of E_shift (≤ 0: the shifting takes energy out in every period), the rate P̄/ΔP
-and R² of the regression over the whole run, the split of E_diss, the kernel fill of the snapshots (min / mean over
-time of `analysis.kernel_fill`), the largest speed and penetration, the closure max|ε| and the share of steps per
-Δt bound.
+`run` starts one `warpsph run heave_tank` per variant (the shipped case, unperturbed lattice, seed 0, unless --set
+says otherwise for every variant; all at once unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose
+file is incomplete is resumed from its checkpoint towards --periods (so a complete run of fewer periods is
+extended), so the command can be repeated across device
+calls. `table` prints one row per variant from the files: the works E_shift, E_δ, E_B, E_V, E_Vturb and
+E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end, the largest per-period increment of E_shift (≤ 0: the
+shifting takes energy out in every period), the rate P̄/ΔP and R² of the regression over the whole run, the split
+of E_diss, the kernel fill of the snapshots (min / mean over time of `analysis.kernel_fill`), μ_T/μ pooled over the
+snapshots (50 / 99 % / max), the largest speed and penetration, the closure max|ε| and the share of steps per Δt
+bound.
 """
 import argparse
 import os
@@ -72,7 +74,7 @@ def run(args):
                    str(args.periods), "--out", out, "--quiet", "--device", args.device,
                    "--set", f"output.snapshot_every={args.snapshot_every}",
                    "--set", f"output.series_every={args.series_every}"]
-            for s in VARIANTS[name]:
+            for s in VARIANTS[name] + args.set:  # the variant's keys, then those of the command (lattice noise, …)
                 cmd += ["--set", s]
         else:
             cmd = [sys.executable, "-m", "warpsph", "run", "--resume", out, "--quiet", "--periods", str(args.periods)]
@@ -128,6 +130,7 @@ def row(path):
     b = np.rint(S["dt_bound"]).astype(int)
     reg = a.get("regression_full") or {}
     sp = (a.get("split") or {}).get("fractions", {})
+    ev = a.get("eddy_viscosity") or {}
     return {
         "t/T": t[-1] / T, "status": status,
         **{k: S[k][-1] / dE for k in ("E_shift", "E_delta", "E_B", "E_V", "E_Vturb", "E_N", "E_diss")},
@@ -136,6 +139,7 @@ def row(path):
         "rate": reg.get("rate_over_dP", float("nan")), "R2": reg.get("r2", float("nan")),
         "split": {k: sp.get(k, float("nan")) for k in ("E_Vturb", "E_N", "E_V", "E_B")},
         "fill_min": fill[0], "fill_mean": fill[1], "u_max": float(S["u_max"].max()),
+        "muT_mu": tuple(ev.get(k, float("nan")) for k in ("muT_mu_p50", "muT_mu_p99", "muT_mu_max")),
         "pen_max": float(S["pen_max"].max()), "eps_max": float(np.abs(S["eps"]).max()) / dE,
         "steps_per_T": float(S["step"][-1]) / (t[-1] / T),
         "bounds": {k: float(np.mean(b == i)) for i, k in enumerate(("c", "v", "a", "δ"))},
@@ -148,8 +152,8 @@ def table(args):
         raise SystemExit(f"shifting_variants: no variant's run file (<variant>.h5, e.g. {next(iter(VARIANTS))}.h5) "
                          f"in {args.dir}")
     print("| variant | t/T | E_shift | max E_shift per T | E_δ | E_B | E_V | E_Vturb | E_N | E_diss | rate (R²) | "
-          "split Vturb / N / V / B % | fill min / mean | u_max m/s | pen Δr | max\\|ε\\| | steps/T | Δt bound c/v/a/δ |")
-    print("|" + "---|" * 18)
+          "split Vturb / N / V / B % | fill min / mean | μ_T/μ 50 / 99 % / max | u_max m/s | pen Δr | max\\|ε\\| | steps/T | Δt bound c/v/a/δ |")
+    print("|" + "---|" * 19)
     rows = {}
     for n in names:
         try:
@@ -163,7 +167,7 @@ def table(args):
               f"{r['E_B']:+.3f} | {r['E_V']:.3f} | {r['E_Vturb']:.3f} | {r['E_N']:.3f} | {r['E_diss']:.3f} | "
               f"{r['rate']:.3f} ({r['R2']:.4f}) | {100 * s['E_Vturb']:.0f} / {100 * s['E_N']:.0f} / "
               f"{100 * s['E_V']:.0f} / {100 * s['E_B']:.0f} | {r['fill_min']:.3f} / {r['fill_mean']:.3f} | "
-              f"{r['u_max']:.1f} | {r['pen_max']:.2f} | {r['eps_max']:.1e} | {r['steps_per_T']:.0f} | "
+              f"{' / '.join(f'{v:.0f}' for v in r['muT_mu'])} | {r['u_max']:.1f} | {r['pen_max']:.2f} | {r['eps_max']:.1e} | {r['steps_per_T']:.0f} | "
               f"{bnd['c']:.2f}/{bnd['v']:.2f}/{bnd['a']:.2f}/{bnd['δ']:.2f} |")
         rows[n] = r
     if args.per_period and rows:
@@ -187,6 +191,8 @@ def main(argv=None):
     r.add_argument("--jobs", type=int, default=len(VARIANTS), help="runs at once")
     r.add_argument("--wall", type=float, default=0.0, help="seconds after which the runs are stopped with SIGINT "
                    "(they checkpoint; the next call resumes them); 0: no limit")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a case key for every variant (repeatable), e.g. run.lattice_noise=0.01 run.seed=1")
     r.add_argument("--snapshot-every", type=float, default=0.25, help="periods between snapshots (kernel fill)")
     r.add_argument("--series-every", type=int, default=1, help="steps between series rows (the works are "
                    "integrated on the device at every step whatever this is)")
