@@ -1,16 +1,15 @@
-"""Where the shifting's continuity power (or another power of the budget) goes in and out, by place and by window (CPU).
+"""Where the shifting's continuity power, or another power of the budget, goes in and out, by place and window (CPU).
 
     python tools/shift_where.py [N] [PERIODS] [--power COLUMN] [KEY=VALUE ...]   default N = 16, 1 T, the heave case
 Every step, a per-particle power of the step's last RK stage times the step: by default the continuity part of
 P(δu) (the column `P_shift_rho` of kernels/budget.py), with --power any power column there (P_Vturb: where the
-eddy viscosity dissipates; P_delta, P_V, P_B, P_shift), summed over windows of t/T (0–0.45 the rise and the tension phase, 0.45–0.56 the
-flight, 0.56–0.66 the first impacts, 0.66–1, then one window per further period) and over classes: the free-surface
-flag (fs = 0 interior, 1 free surface, 2 vicinity), |Γ_i| h (a full support below 0.02, truncated above 0.05), the
-distance to the nearest wall line (2Δr), the sign of p_i, the unflagged full supports under tension, and the
-particles whose kernel fill Σ_j W_ij V_j is below 0.8 (spray and thin jets). In ΔE; the last row is each class's
-share of the particle-time in %.
-The last stage stands for the step, so the total is the series' work (E_shift_rho for the default) to a few 1e-3 ΔE,
-enough to say where it comes from.
+eddy viscosity dissipates; P_delta, P_V, P_B, P_shift). Summed over windows of t/T (0–0.45 the rise and the
+tension phase, 0.45–0.56 the flight, 0.56–0.66 the first impacts, 0.66–1, then one window per further period) and
+over classes: the free-surface flag (fs = 0 interior, 1 free surface, 2 vicinity), |Γ_i| h (a full support below
+0.02, truncated above 0.05), the distance to the nearest wall line (2Δr), the sign of p_i, the unflagged full
+supports under tension, and the particles whose kernel fill Σ_j W_ij V_j is below 0.8 (spray and thin jets). In
+ΔE; the last row is each class's share of the particle-time in %. The last stage stands for the step, so the
+total is the series' work (E_shift_rho for the default) to a few 1e-3 ΔE, enough to say where it comes from.
 """
 import sys
 

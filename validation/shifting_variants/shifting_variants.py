@@ -7,13 +7,12 @@
 `run` starts one `warpsph run heave_tank` per variant (the shipped case, unperturbed lattice, seed 0, unless --set
 says otherwise for every variant; all at once unless --jobs says fewer) writing DIR/<variant>.h5; a variant whose
 file is incomplete is resumed from its checkpoint towards --periods (so a complete run of fewer periods is
-extended), so the command can be repeated across device
-calls. `table` prints one row per variant from the files: the works E_shift, E_δ, E_B, E_V, E_Vturb and
-E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end, the largest per-period increment of E_shift (≤ 0: the
-shifting takes energy out in every period), the rate P̄/ΔP and R² of the regression over the whole run, the split
-of E_diss, the kernel fill of the snapshots (min / mean over time of `analysis.kernel_fill`), μ_T/μ pooled over the
-snapshots (50 / 99 % / max), the largest speed and penetration, the closure max|ε| and the share of steps per Δt
-bound.
+extended), so the command can be repeated across device calls. `table` prints one row per variant from the files:
+the works E_shift, E_δ, E_B, E_V, E_Vturb and E_N = E_δ + E_shift (the paper's P_N) in ΔE at the end, the largest
+per-period increment of E_shift (≤ 0: the shifting takes energy out in every period), the rate P̄/ΔP and R² of the
+regression over the whole run, the split of E_diss, the kernel fill of the snapshots (min / mean over time of
+`analysis.kernel_fill`), μ_T/μ pooled over the snapshots (50 / 99 % / max), the largest speed and penetration, the
+closure max|ε| and the share of steps per Δt bound.
 """
 import argparse
 import os
