@@ -6,7 +6,8 @@
     free surface or its vicinity:  δu_i = (I − n_i ⊗ n_i) δu_i*      (normal component removed)
       or, numerics.shifting_zone = "off": δu_i = 0 there
       or, numerics.shifting_surface = "truncated": δu_i − w_i (δu_i·Γ̂_i) Γ̂_i at every particle, Γ_i = Σ_j ∇W_ij V_j,
-      w_i = min(1, |Γ_i| h / τ_t), 1 at flagged particles (docs/shifting.md)
+      w_i = min(1, |Γ_i| h / τ_t), 1 at flagged particles (docs/shifting.md); numerics.shifting_truncation_bottom = b:
+      w_i scaled by clamp((y_i − b h)/h, 0, 1) at unflagged particles (the component that fills voids at the bottom)
     then the cap  |δu_i| ≤ β max_{j∈F} |u_ij|, β = 1/2 in (37)         (projection first, then cap: spec §2.6)
                                                    (numerics.shifting_cap; the tank at rest stays still with β = 1/16, docs/continuity.md)
 Dummy particles have δu = 0; les-sph has no shifting.
@@ -46,7 +47,7 @@ def freeze_shift_mask(prm: SPHParams, lam: wp.array(dtype=float), fs: wp.array(d
 
 
 @wp.func
-def remove_truncation_component(prm: SPHParams, d: wp.vec2, gamma: wp.vec2, flagged: int):
+def remove_truncation_component(prm: SPHParams, d: wp.vec2, gamma: wp.vec2, flagged: int, y: float):
     """δu − w (δu·Γ̂) Γ̂ with w = min(1, |Γ| h / τ_t), and w = 1 at free-surface and vicinity particles.
 
     Γ_i = Σ_j ∇_i W_ij V_j vanishes for a full support and reaches |Γ| h ≈ 0.7 at a flat surface. The pair sums
@@ -55,13 +56,21 @@ def remove_truncation_component(prm: SPHParams, d: wp.vec2, gamma: wp.vec2, flag
     fragments). Removing the component of δu along Γ_i removes that source exactly, and where the support is
     truncated Γ̂ is the normal to the fluid, so this is the paper's "normal component nullified" carried to every
     truncated support. The weight is continuous in |Γ|, so a particle crossing τ_t inside a step does not switch
-    its shifting on or off between RK stages (docs/shifting.md)."""
+    its shifting on or off between RK stages (docs/shifting.md).
+
+    With numerics.shifting_truncation_bottom = b > 0 the weight of an unflagged particle is also scaled by
+    clamp((y − b h)/h, 0, 1): next to the bottom the component along Γ_i is kept. In the tension phase of the heave
+    the first voids open along the bottom, the particles beside them have truncated supports, and the component
+    the removal takes is the one that moves them into the voids; without it the fluid tears from the bottom and
+    hits the ceiling as one slab (docs/shifting.md). The ramp keeps w continuous in y."""
     gl = wp.length(gamma)
     if gl <= 0.0:
         return d
     w = wp.min(1.0, gl * prm.h / prm.shift_trunc)
     if flagged != 0:
         w = 1.0
+    elif prm.shift_trunc_bottom > 0.0:
+        w = w * wp.clamp((y - prm.shift_trunc_bottom * prm.h) / prm.h, 0.0, 1.0)
     gh = gamma / gl
     return d - w * wp.dot(d, gh) * gh
 
@@ -90,7 +99,7 @@ def shifting_velocity(prm: SPHParams, x: wp.array(dtype=wp.vec2), normal: wp.arr
         if off[i] != 0 or (f != 0 and prm.shift_zone_off != 0):
             d = wp.vec2(0.0, 0.0)
         elif prm.shift_surface == SHIFT_TRUNCATED:
-            d = remove_truncation_component(prm, d, gamma[i], f)
+            d = remove_truncation_component(prm, d, gamma[i], f, x[i][1])
         elif f != 0:
             n = normal[i]
             d = d - wp.dot(d, n) * n

@@ -58,6 +58,7 @@ class SPHParams:
     shift_local: float  # κ / U_max: the coefficient is shift_coef · min(1, shift_local · max_j |u_ij|); 0: U_max
     shift_zone_off: int  # 1: δu = 0 at free-surface and vicinity particles (numerics.shifting_zone = "off")
     shift_trunc: float  # τ_t: |Γ_i| h at which the whole component of δu along Γ_i is removed (SHIFT_TRUNCATED)
+    shift_trunc_bottom: float  # b: unflagged particles with y < b h keep that component, ramped in up to (b + 1) h
     shift_wall_clip: float  # free-surface/vicinity particles: no δu into a wall closer than this (0: off)
     wall_contact: int  # 1: the contact spring of boundary.wall_contact_acceleration acts within Δr/4 of a wall
     wall_wet: int  # 1: a dummy's volume is scaled by the fluid fill at its mirror node (kernels/boundary.py dummy_wetness)

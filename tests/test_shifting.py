@@ -150,3 +150,22 @@ def test_shifting_zone_off_leaves_the_free_surface_zone_unshifted(device, heave_
     assert np.linalg.norm(fp["ds"][zone], axis=1).max() > 0
     assert np.linalg.norm(fo["ds"][zone], axis=1).max() == 0
     np.testing.assert_array_equal(fo["ds"][~zone], fp["ds"][~zone])
+
+
+def test_truncation_bottom_keeps_the_void_filling_component_next_to_the_bottom(device, heave_case):
+    """`numerics.shifting_truncation_bottom = b` with the truncated-support treatment: an unflagged particle below
+    b h keeps the whole δu (its δu is the flags treatment's, which leaves unflagged particles alone), one above
+    (b + 1) h gets the truncated treatment's δu unchanged, and near the bottom the two treatments do differ (so the
+    rule acts). A disordered block resting on the bottom, in tension."""
+    ov = {"fluid.rectangles": [[0.03, 0.0, 0.07, 0.02]], "numerics.shifting_surface": "truncated"}
+    _, ft = _block(device, heave_case, tension=0.002, **ov)
+    _, fb = _block(device, heave_case, tension=0.002, **ov, **{"numerics.shifting_truncation_bottom": 0.5})
+    _, ff = _block(device, heave_case, tension=0.002, **{**ov, "numerics.shifting_surface": "flagged"})
+    m, _ = _block(device, heave_case, **ov)
+    h, y = float(m.params.h), ft["x"][:, 1]
+    inner = ft["fs"] == 0
+    low, high = inner & (y < 0.5 * h), inner & (y > 1.5 * h)
+    assert low.sum() > 10 and high.sum() > 10
+    np.testing.assert_array_equal(fb["ds"][low], ff["ds"][low])
+    np.testing.assert_array_equal(fb["ds"][high], ft["ds"][high])
+    assert np.abs(ft["ds"][low] - ff["ds"][low]).max() > 0

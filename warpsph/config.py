@@ -476,6 +476,10 @@ SCHEMA: dict[str, dict[str, _Key]] = {
         "shifting_truncation": _Key(_Num(gt=0.0, le=1.0), 0.05, doc='τ_t of `shifting_surface = "truncated"`: the '
                                     "|Γ_i| h (0 for a full support, ≈ 0.7 at a flat surface) from which the whole "
                                     "component along Γ_i is removed (docs/shifting.md)"),
+        "shifting_truncation_bottom": _Key(_Num(ge=0.0), 0.0, unit="h", doc='with `shifting_surface = "truncated"`, '
+                                           "unflagged particles closer than this to the bottom keep the component "
+                                           "of δu along Γ_i (the removal ramps in over the next h): the one that "
+                                           "fills the voids opening there in tension; 0: off (docs/shifting.md)"),
         "shifting_velocity": _Key(_Enum("case", "local"), "case", doc="the velocity scale U of the coefficient "
                                   "U l of (37): `case` the case's U_max (ωA in the heave; the paper's), `local` U_i = min(U_max, κ max_j "
                                   "|u_ij|) per particle, the flow's own scale, zero where the fluid does not deform "
@@ -711,6 +715,7 @@ class Numerics:
     shifting_surface: str
     shifting_zone: str
     shifting_truncation: float
+    shifting_truncation_bottom: float
     shifting_velocity: str
     shifting_local_factor: float
     cfl_c: float

@@ -261,6 +261,7 @@ def build_model(case, device: str = "cpu", probes=None) -> Model:
     prm.shift_cap = float(num.shifting_cap)
     prm.shift_surface = int(SHIFT_TRUNCATED) if num.shifting_surface == "truncated" else int(SHIFT_FLAGGED)
     prm.shift_trunc = float(num.shifting_truncation)
+    prm.shift_trunc_bottom = float(num.shifting_truncation_bottom)
     prm.shift_zone_off = int(num.shifting_zone == "off")
     local = num.shifting_velocity == "local" and case.U_max > 0.0  # U_max = 0 (no gravity, no motion): no shift
     prm.shift_local = float(num.shifting_local_factor) / case.U_max if local else 0.0

@@ -36,6 +36,9 @@ VARIANTS = {  # name: --set overrides of the shipped heave case
     "c_delta_6": ["numerics.C_delta=6"],  # the value printed in (34) (docs/c_delta.md)
     "zone_off": ['numerics.shifting_zone="off"'],  # no shift at free-surface and vicinity particles
     "truncated_zone_off": ['numerics.shifting_surface="truncated"', 'numerics.shifting_zone="off"'],
+    # the same, the component along Γ_i kept below h/2 of the bottom (the voids of the tension phase)
+    "truncated_zone_off_bottom": ['numerics.shifting_surface="truncated"', 'numerics.shifting_zone="off"',
+                                  "numerics.shifting_truncation_bottom=0.5"],
 }
 
 
