@@ -158,10 +158,9 @@ def test_truncation_bottom_keeps_the_void_filling_component_next_to_the_bottom(d
     (b + 1) h gets the truncated treatment's δu unchanged, and near the bottom the two treatments do differ (so the
     rule acts). A disordered block resting on the bottom, in tension."""
     ov = {"fluid.rectangles": [[0.03, 0.0, 0.07, 0.02]], "numerics.shifting_surface": "truncated"}
-    _, ft = _block(device, heave_case, tension=0.002, **ov)
+    m, ft = _block(device, heave_case, tension=0.002, **ov)
     _, fb = _block(device, heave_case, tension=0.002, **ov, **{"numerics.shifting_truncation_bottom": 0.5})
     _, ff = _block(device, heave_case, tension=0.002, **{**ov, "numerics.shifting_surface": "flagged"})
-    m, _ = _block(device, heave_case, **ov)
     h, y = float(m.params.h), ft["x"][:, 1]
     inner = ft["fs"] == 0
     low, high = inner & (y < 0.5 * h), inner & (y > 1.5 * h)

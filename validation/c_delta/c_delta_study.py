@@ -19,6 +19,7 @@ from warpsph.io_hdf5 import open_run  # noqa: E402
 from warpsph.kernels.time_step import BOUND_NAMES, N_BOUND_COUNTED  # noqa: E402
 from warpsph.simulation import Simulation, SimulationError  # noqa: E402
 
+
 def run_variant(name, case_name, overrides, out_dir, device, wall_limit):
     case = load_case(case_name, overrides=overrides)  # the shipped case of that name
     out = os.path.join(out_dir, f"{name}.h5")

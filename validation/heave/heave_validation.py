@@ -16,6 +16,7 @@ from warpsph.analysis import analyze_file, format_report  # noqa: E402
 from warpsph.config import load_case, parse_overrides  # noqa: E402
 from warpsph.simulation import Simulation, SimulationError  # noqa: E402
 
+
 def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--N", type=int, default=100)
