@@ -6,8 +6,6 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
 
@@ -44,16 +42,16 @@ def test_c_delta_study_runs_a_variant(tmp_path):
     assert "| heave-1.08 | complete |" in r.stdout
 
 
-@pytest.mark.parametrize("args", [["table", "EMPTY"], ["run", "--N", "8", "--periods", "0.005", "--device", "cpu",
-                                                       "--only", "shifting_off", "--out", "OUT"]])
-def test_shifting_variants_runs_and_tables(tmp_path, args):
-    """`run` writes a variant's file that `table` reads; `table` on a folder without run files says so."""
-    (tmp_path / "EMPTY").mkdir()
-    args = [str(tmp_path / a) if a in ("EMPTY", "OUT") else a for a in args]
-    r = _run(_script("shifting_variants", "shifting_variants.py") + args, tmp_path)
-    if args[0] == "table":
-        assert r.returncode == 1 and "no variant's run file" in r.stderr
-        return
+def test_shifting_variants_table_without_run_files_says_so(tmp_path):
+    r = _run(_script("shifting_variants", "shifting_variants.py") + ["table", str(tmp_path)], tmp_path)
+    assert r.returncode == 1 and "no variant's run file" in r.stderr
+
+
+def test_shifting_variants_run_writes_what_table_reads(tmp_path):
+    out = str(tmp_path / "out")
+    r = _run(_script("shifting_variants", "shifting_variants.py") + ["run", "--N", "8", "--periods", "0.005",
+                                                                     "--device", "cpu", "--only", "shifting_off",
+                                                                     "--out", out], tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
-    t = _run(_script("shifting_variants", "shifting_variants.py") + ["table", str(tmp_path / "OUT")], tmp_path)
+    t = _run(_script("shifting_variants", "shifting_variants.py") + ["table", out], tmp_path)
     assert t.returncode == 0 and "| shifting_off |" in t.stdout, t.stderr[-2000:]
