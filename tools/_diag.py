@@ -16,8 +16,6 @@ from warpsph.recorder import Recorder  # noqa: E402
 from warpsph.solver import SolverDeltaLES  # noqa: E402
 from warpsph.state import State  # noqa: E402
 
-CASES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
-
 
 def setup(case_name, overrides, extra=(), t_end=True):
     """(case, model, state, solver) for cases/<case_name>.toml with `overrides` (dict) and `extra` (KEY=VALUE);
@@ -27,7 +25,7 @@ def setup(case_name, overrides, extra=(), t_end=True):
     ov = dict(overrides)
     try:
         ov.update(dict(parse_override(a) for a in extra))
-        case = load_case(os.path.join(CASES, case_name + ".toml"), overrides=ov)
+        case = load_case(case_name, overrides=ov)  # the shipped case of that name
     except ValueError as exc:  # CaseError included: a bad KEY=VALUE is the user's, a line says which
         raise SystemExit(f"{os.path.basename(sys.argv[0])}: invalid case: {exc}") from None
     m = build_model(case, "cpu")

@@ -42,8 +42,6 @@ from warpsph.recorder import Recorder  # noqa: E402
 from warpsph.solver import SolverDeltaLES  # noqa: E402
 from warpsph.state import State  # noqa: E402
 
-ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cases")
-
 
 def kernel_profile(sol, st, device, rec=None):
     """Device time per kernel name over one eager step (ms), largest first. CUDA: Warp's activity timing; CPU: each
@@ -92,7 +90,7 @@ def bench_one(N, device, steps, capture, order, lanes=0, checkpoint=None, grid=0
         case, saved = checkpoint_case(checkpoint, lanes, grid)
         N = case.numerics.N
     else:
-        case = load_case(os.path.join(ROOT, "heave_tank.toml"),
+        case = load_case("heave_tank",
                          overrides={"numerics.N": N, "run.periods": 100.0, "numerics.neighbour_lanes": lanes,
                                     "numerics.grid_cells_per_support": grid})
     with wp.ScopedDevice(device):
@@ -173,7 +171,7 @@ def bench_batch(N, device, steps, capture, B):
     members' recorders (as in a run) and without (the solver alone)."""
     from warpsph.batch import _BatchRecorder, build_batch
 
-    cases = [load_case(os.path.join(ROOT, "heave_tank.toml"),
+    cases = [load_case("heave_tank",
                        overrides={"numerics.N": N, "run.periods": 100.0, "run.seed": 1 + b, "run.lattice_noise": 0.01})
              for b in range(B)]
     with wp.ScopedDevice(device):
